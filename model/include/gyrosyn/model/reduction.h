@@ -1,0 +1,40 @@
+// Speed-independent reduction (SPEC §4): split the rotor into horizontal and vertical planes
+// without gyro terms, reduce each plane, reconnect the gyro links exactly:
+//   A0 = blkdiag(A_h, A_v),  A1 = [[0, B_w,h Jp C_z,v], [−B_w,v Jp C_z,h, 0]].
+// The conventional comparator reduces the full model at one fixed speed instead.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "gyrosyn/model/lpv_plant.h"
+#include "gyrosyn/model/rotor.h"
+
+namespace gyrosyn::model {
+
+enum class ReductionMethod { kModal, kBalanced, kCoprime };
+std::string ToString(ReductionMethod method);
+/// "modal" | "balanced" | "coprime"; throws std::invalid_argument otherwise.
+ReductionMethod ParseReductionMethod(const std::string& name);
+
+/// One plane without gyro terms, as an LTI system with the gyro channel kept:
+///   ẋ = A x + Bu u + Bw w,  y = Cy x (sensors),  z = Cz x (DOF velocities q̇), yv = Cyv x.
+struct PlaneModel {
+  Eigen::MatrixXd A, Bu, Bw, Cy, Cz, Cyv;
+  Eigen::VectorXd omega2;  ///< modal reduction only: retained ω_i² (ascending; < 0 unstable)
+};
+
+/// Per-plane modal model (all 2n modes) of SPEC §4; `plane` 0 = horizontal, 1 = vertical.
+PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes);
+
+/// Reduced LPV plant with `modes_per_plane` = r per plane (order 2r per plane, 4r in total).
+/// For balanced/coprime the plane order is also 2r. Throws std::invalid_argument if r is out of
+/// range (1 ≤ r ≤ 2n).
+LpvPlant ReduceRotor(const RotorModel& rotor, ReductionMethod method, int modes_per_plane);
+
+/// Conventional method ([6], SPEC §4): balanced truncation of the full model at fixed speed p,
+/// unstable part kept whole (SLICOT AB09MD), to `order` states in total.
+LpvPlant ReduceConventional(const RotorModel& rotor, double p, int order);
+
+}  // namespace gyrosyn::model
