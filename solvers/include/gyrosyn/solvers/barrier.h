@@ -1,0 +1,175 @@
+// Log-det barrier method for linear matrix inequalities (issue 3; backends "ipopt", "newton").
+//
+// An LmiBarrier describes affine matrix functions F_j(x) = F_j(0) + Σ_i x_i L_ij over x ∈ R^m
+// (for an SdpProblem: L_ij = F_ij and F_j(0) = −F_0j, the SDPA convention) and the barrier
+//
+//   φ(x) = −Σ_j log det (F_j(x) + s·I),    domain F_j(x) + s·I ≻ 0 for every block j,
+//
+// where the scalar shift s is 0 except in phase I. Its barrier parameter is ν = Σ_j dim_j.
+// The barrier method minimises t·cᵀx + φ(x) for increasing t, warm-starting every centring from
+// the previous centre; at a centre, Z_j = (F_j(x))⁻¹ / t is dual feasible (tr(L_ij Z) = c_i) and
+// the duality gap is cᵀx − tr(F0 Z) = ν / t. It stops when ν/t ≤ ε·max(1, |cᵀx|).
+//
+// Any LmiBarrier can be driven by SolveBarrier(): the generic SdpLmiBarrier below (sparse
+// coefficient matrices, for SDPA files) and structured ones written for a particular LMI family
+// (e.g. the controller-synthesis LMIs of SPEC §10). Centring is delegated to a CenteringSolver:
+// our own damped Newton ("newton") or an Ipopt solve of the centring NLP ("ipopt").
+//
+// Objects here are not thread-safe: an LmiBarrier keeps the workspace of its last evaluation.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "gyrosyn/solvers/sdp_problem.h"
+#include "gyrosyn/solvers/sdp_solver.h"
+
+namespace gyrosyn::solvers {
+
+/// φ(x) = −Σ_j log det(F_j(x) + s·I) for affine symmetric F_j (see the file comment).
+class LmiBarrier {
+ public:
+  virtual ~LmiBarrier() = default;
+
+  virtual int num_vars() const = 0;
+  virtual int num_blocks() const = 0;
+  /// Dimension of block j (a diagonal/LP block of dimension d counts d).
+  virtual int block_dim(int j) const = 0;
+  /// ν = Σ_j dim_j.
+  int barrier_parameter() const;
+
+  /// F_j(x) as a dense (dim_j × dim_j) matrix, no shift.
+  virtual Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
+
+  /// Evaluates φ at x with shift s. Returns false (outputs unspecified) if some F_j(x) + s·I is
+  /// not positive definite. Otherwise sets *value, and if non-null the gradient (m)
+  /// g_i = −Σ_j tr(S_j L_ij) and the Hessian (m × m) H_ik = Σ_j tr(S_j L_ij S_j L_kj), of which
+  /// only the LOWER triangle is filled (the strict upper part is unspecified), where
+  /// S_j = (F_j(x) + s·I)⁻¹. After a successful call, inverse(j) returns S_j.
+  virtual bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                        Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) = 0;
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double* value,
+                Eigen::VectorXd* gradient = nullptr, Eigen::MatrixXd* hessian = nullptr) {
+    return Evaluate(x, 0.0, value, gradient, hessian);
+  }
+
+  /// S_j = (F_j(x) + s·I)⁻¹ (dim_j × dim_j, full symmetric) of the last successful Evaluate.
+  virtual const Eigen::MatrixXd& inverse(int j) const = 0;
+
+  /// Adjoint of the linear part: out_i = Σ_j tr(L_ij W_j) for symmetric W_j (dim_j × dim_j).
+  /// The default implementation uses BlockValue (m+1 evaluations); override it when cheaper.
+  virtual void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const;
+};
+
+/// The barrier of an SdpProblem, exploiting the sparsity and low rank of the F_ij: per block,
+/// S = F⁻¹ by Cholesky; for every variable k of the block G_k = S F_k S is formed from a row
+/// cover of F_k (F_k = Σ_r e_r u_rᵀ + u_r e_rᵀ over a few rows r, so G_k costs O(n²·#rows)) or
+/// by a dense product when F_k is not low rank; then H_ik = Σ_{(a,b)∈F_i} F_i[a,b] G_k[a,b].
+/// Diagonal (LP) blocks cost Σ_rows nnz_row². Never forms Kronecker products.
+/// The problem must outlive the barrier.
+class SdpLmiBarrier final : public LmiBarrier {
+ public:
+  explicit SdpLmiBarrier(const SdpProblem& problem);
+  ~SdpLmiBarrier() override;
+
+  int num_vars() const override;
+  int num_blocks() const override;
+  int block_dim(int j) const override;
+  Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override;
+  using LmiBarrier::Evaluate;
+  const Eigen::MatrixXd& inverse(int j) const override;
+  void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Phase I wrapper: variables (x, s) ∈ R^{m+1}, blocks F_j(x) + s·I of the wrapped barrier
+/// (which must outlive it). Minimising s over its domain finds a strictly feasible x (s < 0) or
+/// proves that none exists (optimal s > 0).
+class ShiftedLmiBarrier final : public LmiBarrier {
+ public:
+  explicit ShiftedLmiBarrier(LmiBarrier* base);
+
+  int num_vars() const override { return base_->num_vars() + 1; }
+  int num_blocks() const override { return base_->num_blocks(); }
+  int block_dim(int j) const override { return base_->block_dim(j); }
+  Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override;
+  using LmiBarrier::Evaluate;
+  const Eigen::MatrixXd& inverse(int j) const override { return base_->inverse(j); }
+  void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
+
+ private:
+  LmiBarrier* base_;
+  std::vector<Eigen::MatrixXd> squares_;  // S_j², workspace
+  Eigen::VectorXd column_;                // workspace for the (x, s) Hessian column
+};
+
+/// Outcome of one centring: minimise f(x) = t·cᵀx + φ(x) starting from a strictly feasible x.
+struct CenteringResult {
+  enum class Status {
+    kCentered,   ///< Newton decrement below the requested threshold
+    kStopped,    ///< the early-stop predicate accepted an iterate (phase I: s < 0)
+    kDiverging,  ///< f decreased without bound along feasible steps (unboundedness suspect)
+    kFailed,     ///< no progress (line search failed, factorisation failed, iteration limit)
+  };
+  Status status = Status::kFailed;
+  int iterations = 0;          ///< Newton/Ipopt iterations spent
+  double decrement = 0.0;      ///< last Newton decrement λ = √(gᵀH⁻¹g) (NaN if unknown)
+  std::string message;         ///< for failures
+  std::string backend_status;  ///< inner solver's own status (e.g. Ipopt's)
+};
+
+/// How SolveBarrier centres: implemented by our Newton method and by Ipopt.
+class CenteringSolver {
+ public:
+  virtual ~CenteringSolver() = default;
+  virtual std::string name() const = 0;
+  /// Minimises t·cᵀx + φ(x) from *x (strictly feasible, updated in place; always left strictly
+  /// feasible) until the Newton decrement λ ≤ decrement_tolerance or max_iterations are spent.
+  /// If `stop` is set and returns true for an accepted iterate, returns kStopped at once.
+  virtual CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
+                                 double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
+                                 const std::function<bool(const Eigen::VectorXd&)>& stop) = 0;
+};
+
+/// Damped Newton with backtracking (Armijo) line search; dense Cholesky of the Hessian with a
+/// small diagonal regularisation when it is numerically singular.
+std::unique_ptr<CenteringSolver> MakeNewtonCentering();
+/// One Ipopt solve per centring (exact gradient and lower-triangle Hessian; eval_f returns false
+/// outside the cone). `ipopt_options` are passed to Ipopt as name → value (numeric values are
+/// recognised as such); Ipopt is quiet unless they say otherwise or `verbose`.
+std::unique_ptr<CenteringSolver> MakeIpoptCentering(
+    const std::map<std::string, std::string>& ipopt_options, bool verbose);
+
+/// Tuning of the barrier method (SdpOptions carries tolerance, limits, warm start, callbacks).
+struct BarrierSettings {
+  double initial_mu = 20.0;          ///< first factor by which t grows per outer iteration
+  double max_mu = 200.0;             ///< adaptive growth never exceeds this
+  double min_mu = 2.0;               ///< ... nor goes below this
+  double centering_decrement = 0.5;  ///< λ threshold of intermediate centrings
+  double final_decrement = 1e-6;     ///< λ threshold of the last centring
+  int max_newton_per_centering = 200;
+  double infeasibility_tolerance = 1e-8;  ///< phase I: optimal s > tol·scale ⇒ infeasible
+  double divergence_bound = 1e12;  ///< |cᵀx| or ‖x‖ beyond this (×scale) ⇒ diverging
+};
+
+/// Runs phase I (if the start is not strictly feasible) and the barrier method on `barrier`
+/// with objective c (size num_vars). Fills status, objective cᵀx, dual_objective
+/// −Σ_j tr(F_j(0) Z_j) (= tr(F0 Z) for an SdpProblem), duality_gap ν/t, iterations (inner
+/// iterations of all centrings), x, Z, errors, message, backend_status. `seconds` is left 0
+/// (SdpSolver::Solve times the call). Never throws for numerical trouble.
+SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringSolver& centering,
+                       const SdpOptions& options, const BarrierSettings& settings = {});
+
+}  // namespace gyrosyn::solvers
