@@ -1,0 +1,105 @@
+// Job files (SPEC §9): what to run, as TOML (`--job F.toml`) or as JSON with the same keys (the
+// HTTP service). Every key is optional and defaults as in SPEC §9; unknown keys are an error;
+// command-line flags override job values (JobOverrides).
+//
+//   rotor = "model/rotors/mbc500.toml"     # relative paths: against the job file's folder
+//   [reduction]  method, modes_per_plane
+//   [weights]    displacement_ref, velocity_ref, current_ref, sensor_noise
+//   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, certify
+//   [simulation] acceleration, controller, current_limit
+//   [tuning]     algorithm, max_evals
+//
+// Bad input throws std::invalid_argument "FILE:LINE: key 'synthesis.grid_points': must be an
+// integer ≥ 2" (no line for JSON; "command line: --grid: ..." for flags).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "gyrosyn/model/reduction.h"
+#include "gyrosyn/synthesis/gain_scheduling.h"
+
+namespace gyrosyn::synthesis {
+
+struct JobSpec {
+  std::string source = "<defaults>";  ///< where the job came from, for messages
+  /// Rotor file, resolved against the job file's folder; empty = compiled-in MBC500 stand-in.
+  std::string rotor;
+
+  // [reduction]
+  model::ReductionMethod method = model::ReductionMethod::kModal;
+  int modes_per_plane = 3;  ///< r ≥ 1 (≤ 2n, checked against the rotor by CheckModesPerPlane)
+
+  // [weights]
+  Weights weights;
+
+  // [synthesis]
+  int grid_points = 21;  ///< ≥ 2
+  double rate = 26.1;    ///< ν, rad/s², ≥ 0
+  LyapunovStructure lyapunov = LyapunovStructure::kAffine;
+  GammaMode gamma_mode = GammaMode::kPhysical;
+  std::string solver = "ipopt";
+  bool certify = false;
+
+  // [simulation]
+  double acceleration = 26.1;       ///< rad/s², > 0
+  std::string controller = "both";  ///< "gs" | "lq" | "both"
+  double current_limit = 0.0;       ///< A, 0 = none
+
+  // [tuning]
+  std::string tuning_algorithm = "bobyqa";  ///< "bobyqa" | "cobyla" | "sbplx" | "neldermead"
+  int max_evals = 50;                       ///< ≥ 1
+
+  /// Where each given key came from, e.g. "reduction.modes_per_plane" →
+  /// "job.toml:4: key 'reduction.modes_per_plane'" or "command line: --modes-per-plane".
+  std::map<std::string, std::string> origins;
+  /// origins[key], or "SOURCE: key 'KEY'" when the key was defaulted.
+  std::string Origin(const std::string& key) const;
+
+  /// The synthesis part (grid, rate, structure, γ mode, weights, solver).
+  SynthesisOptions ToSynthesisOptions() const;
+  /// As a JSON object with exactly the SPEC §9 keys (round-trips through ParseJobJson).
+  nlohmann::json ToJson() const;
+};
+
+/// Parses job TOML text. `source` names the file in messages; relative `rotor` paths are
+/// resolved against `base_dir` (empty = current directory).
+JobSpec ParseJobToml(std::string_view text, const std::string& source,
+                     const std::string& base_dir = "");
+/// Same keys as JSON (nested objects for the tables).
+JobSpec ParseJobJson(const nlohmann::json& job, const std::string& source,
+                     const std::string& base_dir = "");
+/// Reads a job file: JSON when the name ends in ".json", TOML otherwise. Unreadable → invalid
+/// argument naming the file.
+JobSpec LoadJobFile(const std::string& path);
+/// `path` empty → defaults (JobSpec{}), otherwise LoadJobFile(path).
+JobSpec LoadJobFileOrDefault(const std::string& path);
+
+/// Command-line overrides; unset fields keep the job's value. Each is validated with the same
+/// rules as the job key, the message naming the flag.
+struct JobOverrides {
+  std::optional<std::string> rotor;             ///< --rotor (relative to the current directory)
+  std::optional<std::string> method;            ///< --method
+  std::optional<int> modes_per_plane;           ///< --modes-per-plane
+  std::optional<int> grid_points;               ///< --grid
+  std::optional<double> rate;                   ///< --rate
+  std::optional<std::string> lyapunov;          ///< --lyapunov
+  std::optional<std::string> gamma_mode;        ///< --gamma-mode
+  std::optional<std::string> solver;            ///< --solver
+  std::optional<bool> certify;                  ///< --certify
+  std::optional<double> acceleration;           ///< --accel
+  std::optional<std::string> controller;        ///< --controller
+  std::optional<std::string> tuning_algorithm;  ///< --algorithm
+  std::optional<int> max_evals;                 ///< --max-evals
+};
+void ApplyOverrides(const JobOverrides& overrides, JobSpec* job);
+
+/// Throws std::invalid_argument unless 1 ≤ r ≤ max_modes (= 2n for the rotor), naming `where`
+/// (e.g. "job.toml:4: key 'reduction.modes_per_plane'" or "--modes-per-plane").
+void CheckModesPerPlane(int r, int max_modes, const std::string& where);
+
+}  // namespace gyrosyn::synthesis
