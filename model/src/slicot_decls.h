@@ -1,0 +1,46 @@
+// Fortran prototypes of the SLICOT 5.0 routines used by gyrosyn (libslicot, gfortran ABI:
+// trailing underscore, every argument by reference, column-major arrays, LOGICAL = int, and one
+// hidden `size_t` length per CHARACTER argument appended at the end).
+// Internal to gyrosyn_model: never include from a public header.
+#pragma once
+
+#include <cstddef>
+
+extern "C" {
+
+/// Continuous/discrete algebraic Riccati equation by the method of deflating subspaces.
+void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
+             const char* jobl, const char* sort, const int* n, const int* m, const int* p,
+             const double* a, const int* lda, const double* b, const int* ldb, const double* q,
+             const int* ldq, const double* r, const int* ldr, const double* l, const int* ldl,
+             double* rcond, double* x, const int* ldx, double* alfar, double* alfai, double* beta,
+             double* s, const int* lds, double* t, const int* ldt, double* u, const int* ldu,
+             const double* tol, int* iwork, double* dwork, const int* ldwork, int* bwork, int* info,
+             std::size_t dico_len, std::size_t jobb_len, std::size_t fact_len, std::size_t uplo_len,
+             std::size_t jobl_len, std::size_t sort_len);
+
+/// Lyapunov equation op(A)ᵀ X + X op(A) = scale·C (continuous) by the Bartels–Stewart method.
+void sb03md_(const char* dico, const char* job, const char* fact, const char* trana, const int* n,
+             double* a, const int* lda, double* u, const int* ldu, double* c, const int* ldc,
+             double* scale, double* sep, double* ferr, double* wr, double* wi, int* iwork,
+             double* dwork, const int* ldwork, int* info, std::size_t dico_len, std::size_t job_len,
+             std::size_t fact_len, std::size_t trana_len);
+
+/// Balance & Truncate of the ALPHA-stable part, unstable part kept whole.
+void ab09md_(const char* dico, const char* job, const char* equil, const char* ordsel, const int* n,
+             const int* m, const int* p, int* nr, const double* alpha, double* a, const int* lda,
+             double* b, const int* ldb, double* c, const int* ldc, int* ns, double* hsv,
+             const double* tol, int* iwork, double* dwork, const int* ldwork, int* iwarn, int* info,
+             std::size_t dico_len, std::size_t job_len, std::size_t equil_len,
+             std::size_t ordsel_len);
+
+/// Balance & Truncate of a stable coprime factorisation (left or right), for unstable systems.
+void ab09fd_(const char* dico, const char* jobcf, const char* fact, const char* jobmr,
+             const char* equil, const char* ordsel, const int* n, const int* m, const int* p,
+             int* nr, const double* alpha, double* a, const int* lda, double* b, const int* ldb,
+             double* c, const int* ldc, int* nq, double* hsv, const double* tol1,
+             const double* tol2, int* iwork, double* dwork, const int* ldwork, int* iwarn,
+             int* info, std::size_t dico_len, std::size_t jobcf_len, std::size_t fact_len,
+             std::size_t jobmr_len, std::size_t equil_len, std::size_t ordsel_len);
+
+}  // extern "C"

@@ -1,0 +1,331 @@
+// Dense state-space numerics: SLICOT for Riccati, Lyapunov and balanced truncation; Eigen for
+// eigenvalues and frequency responses. Numerical failure is a status (ok + message), never an
+// exception.
+#include "gyrosyn/model/state_space.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "slicot_decls.h"
+
+namespace gyrosyn::model {
+namespace {
+
+constexpr std::size_t kOne = 1;  // hidden Fortran CHARACTER*1 length
+
+bool AllFinite(const Eigen::MatrixXd& m) { return m.allFinite(); }
+
+std::string Dims(const Eigen::MatrixXd& m) {
+  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
+}
+
+// Copies the leading rows×cols block of a column-major work array into an Eigen matrix.
+Eigen::MatrixXd Leading(const Eigen::MatrixXd& work, int rows, int cols) {
+  return work.topLeftCorner(rows, cols);
+}
+
+}  // namespace
+
+CareResult SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                     const Eigen::MatrixXd& R) {
+  CareResult result;
+  const int n = static_cast<int>(A.rows());
+  const int m = static_cast<int>(B.cols());
+  if (A.cols() != n || B.rows() != n || Q.rows() != n || Q.cols() != n || R.rows() != m ||
+      R.cols() != m) {
+    result.message = "SolveCare: inconsistent sizes: A " + Dims(A) + ", B " + Dims(B) + ", Q " +
+                     Dims(Q) + ", R " + Dims(R);
+    return result;
+  }
+  if (!AllFinite(A) || !AllFinite(B) || !AllFinite(Q) || !AllFinite(R)) {
+    result.message = "SolveCare: non-finite entries in A, B, Q or R";
+    return result;
+  }
+  if (n == 0) {
+    result.ok = true;
+    result.P = Eigen::MatrixXd::Zero(0, 0);
+    result.K = Eigen::MatrixXd::Zero(m, 0);
+    return result;
+  }
+  Eigen::LDLT<Eigen::MatrixXd> r_factor(0.5 * (R + R.transpose()));
+  if (r_factor.info() != Eigen::Success || !r_factor.isPositive() ||
+      r_factor.vectorD().minCoeff() <= 0.0) {
+    result.message = "SolveCare: R is not symmetric positive definite";
+    return result;
+  }
+
+  Eigen::MatrixXd a = A, b = B, q = 0.5 * (Q + Q.transpose()), r = 0.5 * (R + R.transpose());
+  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(1, 1);
+  Eigen::MatrixXd x = Eigen::MatrixXd::Zero(n, n);
+  const int two_n = 2 * n, ldst = 2 * n + m, ldl = 1;
+  Eigen::VectorXd alfar(two_n), alfai(two_n), beta(two_n);
+  Eigen::MatrixXd s(ldst, ldst), t(ldst, two_n), u(two_n, two_n);
+  std::vector<int> iwork(std::max({1, m, two_n}));
+  std::vector<int> bwork(two_n);
+  const int ldwork = std::max({7 * (two_n + 1) + 16, 16 * n, two_n + m, 3 * m}) + 64 * (two_n + m);
+  std::vector<double> dwork(ldwork);
+  double rcond = 0.0;
+  const double tol = 0.0;
+  int info = 0;
+  const int lda = n, ldb = n, ldq = n, ldr = std::max(1, m), ldx = n, ldu = two_n;
+  sb02od_("C", "B", "N", "U", "Z", "S", &n, &m, &m, a.data(), &lda, b.data(), &ldb, q.data(), &ldq,
+          r.data(), &ldr, l.data(), &ldl, &rcond, x.data(), &ldx, alfar.data(), alfai.data(),
+          beta.data(), s.data(), &ldst, t.data(), &ldst, u.data(), &ldu, &tol, iwork.data(),
+          dwork.data(), &ldwork, bwork.data(), &info, kOne, kOne, kOne, kOne, kOne, kOne);
+  if (info != 0) {
+    static const char* const kReasons[] = {
+        "",
+        "the extended matrix pencil is singular",
+        "the QZ algorithm failed",
+        "reordering of the generalized eigenvalues failed",
+        "roundoff changed the stability of reordered eigenvalues",
+        "the solution dimension is not N (no stabilising solution: check stabilisability and "
+        "detectability)",
+        "a singular matrix was met while computing X"};
+    result.message = "SolveCare: SLICOT SB02OD failed with INFO = " + std::to_string(info);
+    if (info > 0 && info <= 6) result.message += std::string(": ") + kReasons[info];
+    return result;
+  }
+  result.P = 0.5 * (x + x.transpose());
+  result.K = -r_factor.solve(B.transpose() * result.P);
+
+  // Certificate: relative residual and closed-loop stability.
+  const Eigen::MatrixXd pbk = result.P * B * r_factor.solve(B.transpose() * result.P);
+  const Eigen::MatrixXd residual = A.transpose() * result.P + result.P * A - pbk + Q;
+  const double scale = Q.norm() + 2.0 * (A.transpose() * result.P).norm() + pbk.norm() +
+                       std::numeric_limits<double>::min();
+  const double rel_residual = residual.norm() / scale;
+  const double closed_loop = MaxRealPart(A + B * result.K);
+  std::ostringstream msg;
+  msg << "SB02OD: rcond " << rcond << ", relative residual " << rel_residual
+      << ", closed-loop max real part " << closed_loop;
+  result.message = msg.str();
+  result.ok = std::isfinite(rel_residual) && rel_residual < 1e-8 && closed_loop < 0.0;
+  if (!result.ok) result.message = "SolveCare: solution rejected: " + result.message;
+  return result;
+}
+
+LyapunovResult SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q) {
+  LyapunovResult result;
+  const int n = static_cast<int>(A.rows());
+  if (A.cols() != n || Q.rows() != n || Q.cols() != n) {
+    result.message = "SolveLyapunov: inconsistent sizes: A " + Dims(A) + ", Q " + Dims(Q);
+    return result;
+  }
+  if (!AllFinite(A) || !AllFinite(Q)) {
+    result.message = "SolveLyapunov: non-finite entries in A or Q";
+    return result;
+  }
+  if (n == 0) {
+    result.ok = true;
+    result.X = Eigen::MatrixXd::Zero(0, 0);
+    return result;
+  }
+  // op(A) = Aᵀ: A X + X Aᵀ = scale·C with C = −Q.
+  Eigen::MatrixXd a = A, u(n, n), c = -0.5 * (Q + Q.transpose());
+  Eigen::VectorXd wr(n), wi(n);
+  std::vector<int> iwork(1);
+  const int ldwork = std::max(n * n, 3 * n) + 64 * n;
+  std::vector<double> dwork(ldwork);
+  double scale = 1.0, sep = 0.0, ferr = 0.0;
+  int info = 0;
+  sb03md_("C", "X", "N", "T", &n, a.data(), &n, u.data(), &n, c.data(), &n, &scale, &sep, &ferr,
+          wr.data(), wi.data(), iwork.data(), dwork.data(), &ldwork, &info, kOne, kOne, kOne, kOne);
+  if (info != 0) {
+    result.message = "SolveLyapunov: SLICOT SB03MD failed with INFO = " + std::to_string(info) +
+                     (info == n + 1 ? ": A and -A' have (nearly) common eigenvalues"
+                                    : ": the QR algorithm failed");
+    return result;
+  }
+  if (!(scale > 0.0)) {
+    result.message = "SolveLyapunov: SB03MD returned scale = 0 (solution overflows)";
+    return result;
+  }
+  result.X = c / scale;
+  result.X = 0.5 * (result.X + result.X.transpose());
+  const Eigen::MatrixXd residual = A * result.X + result.X * A.transpose() + Q;
+  const double rel = residual.norm() /
+                     (2.0 * (A * result.X).norm() + Q.norm() + std::numeric_limits<double>::min());
+  std::ostringstream msg;
+  msg << "SB03MD: relative residual " << rel;
+  result.message = msg.str();
+  result.ok = std::isfinite(rel) && rel < 1e-8;
+  if (!result.ok) result.message = "SolveLyapunov: solution rejected: " + result.message;
+  return result;
+}
+
+namespace {
+
+bool CheckSystem(const StateSpace& sys, int order, const char* who, std::string* error) {
+  const int n = sys.states();
+  const int m = static_cast<int>(sys.B.cols());
+  const int p = static_cast<int>(sys.C.rows());
+  if (sys.A.cols() != n || sys.B.rows() != n || sys.C.cols() != n) {
+    *error = std::string(who) + ": inconsistent sizes: A " + Dims(sys.A) + ", B " + Dims(sys.B) +
+             ", C " + Dims(sys.C);
+    return false;
+  }
+  if (sys.D.size() != 0 && (sys.D.rows() != p || sys.D.cols() != m)) {
+    *error = std::string(who) + ": D is " + Dims(sys.D) + ", expected " + std::to_string(p) + "x" +
+             std::to_string(m) + " (or empty)";
+    return false;
+  }
+  if (!AllFinite(sys.A) || !AllFinite(sys.B) || !AllFinite(sys.C) || !AllFinite(sys.D)) {
+    *error = std::string(who) + ": non-finite entries in A, B, C or D";
+    return false;
+  }
+  if (order < 0 || order > n) {
+    *error = std::string(who) + ": requested order " + std::to_string(order) + " is outside 0.." +
+             std::to_string(n);
+    return false;
+  }
+  return true;
+}
+
+Eigen::MatrixXd DOrZero(const StateSpace& sys) {
+  if (sys.D.size() != 0) return sys.D;
+  return Eigen::MatrixXd::Zero(sys.C.rows(), sys.B.cols());
+}
+
+}  // namespace
+
+ReductionResult BalancedTruncation(const StateSpace& sys, int order) {
+  ReductionResult result;
+  if (!CheckSystem(sys, order, "BalancedTruncation", &result.message)) return result;
+  const int n = sys.states();
+  const int m = static_cast<int>(sys.B.cols());
+  const int p = static_cast<int>(sys.C.rows());
+  Eigen::MatrixXd a = sys.A, b = sys.B;
+  // LDC ≥ max(1, P); LDB ≥ max(1, N).
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(std::max(1, p), std::max(1, n));
+  c.topLeftCorner(p, n) = sys.C;
+  if (b.size() == 0) b = Eigen::MatrixXd::Zero(std::max(1, n), std::max(1, m));
+  int nr = order, ns = 0, iwarn = 0, info = 0;
+  const double alpha = 0.0, tol = 0.0;
+  Eigen::VectorXd hsv = Eigen::VectorXd::Zero(std::max(1, n));
+  std::vector<int> iwork(std::max(1, n));
+  const int ldwork = std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + n * (n + 1) / 2) + 64 * n;
+  std::vector<double> dwork(ldwork);
+  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, p);
+  ab09md_("C", "B", "S", "F", &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(), &ldb, c.data(),
+          &ldc, &ns, hsv.data(), &tol, iwork.data(), dwork.data(), &ldwork, &iwarn, &info, kOne,
+          kOne, kOne, kOne);
+  if (info != 0) {
+    static const char* const kReasons[] = {"", "the ordered real Schur form of A failed",
+                                           "stable/unstable separation failed (close eigenvalues)",
+                                           "the Hankel singular values failed"};
+    result.message = "BalancedTruncation: SLICOT AB09MD failed with INFO = " + std::to_string(info);
+    if (info > 0 && info <= 3) result.message += std::string(": ") + kReasons[info];
+    return result;
+  }
+  result.reduced.A = Leading(a, nr, nr);
+  result.reduced.B = Leading(b, nr, m);
+  result.reduced.C = Leading(c, p, nr);
+  result.reduced.D = DOrZero(sys);
+  result.hsv = hsv.head(ns);
+  const int nu = n - ns;
+  std::ostringstream msg;
+  msg << "AB09MD: " << nu << " unstable states kept, stable part " << ns << " -> " << (nr - nu);
+  if (iwarn == 1) msg << " (order limited by the minimal realisation)";
+  if (iwarn == 2)
+    msg << " (requested order " << order << " is below the unstable part " << nu << ")";
+  result.message = msg.str();
+  result.ok = (nr == order);
+  if (!result.ok)
+    result.message = "BalancedTruncation: got order " + std::to_string(nr) + " instead of " +
+                     std::to_string(order) + ": " + msg.str();
+  return result;
+}
+
+ReductionResult CoprimeBalancedTruncation(const StateSpace& sys, int order) {
+  ReductionResult result;
+  if (!CheckSystem(sys, order, "CoprimeBalancedTruncation", &result.message)) return result;
+  const int n = sys.states();
+  const int m = static_cast<int>(sys.B.cols());
+  const int p = static_cast<int>(sys.C.rows());
+  // Left coprime factorisation G = R⁻¹ Q with inner denominator R, Balance & Truncate of the
+  // stable extended system [Q R], G_r = R_r⁻¹ Q_r (SLICOT AB09FD). B is N×M, but AB09FD also
+  // needs room for P columns in B (the extended system has M+P inputs), and C needs max(M,P) rows.
+  const int maxmp = std::max(m, p);
+  Eigen::MatrixXd a = sys.A;
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(std::max(1, n), std::max(1, maxmp));
+  b.topLeftCorner(n, m) = sys.B;
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(std::max(1, maxmp), std::max(1, n));
+  c.topLeftCorner(p, n) = sys.C;
+  int nr = order, nq = 0, iwarn = 0, info = 0;
+  const double alpha = 0.0, tol1 = 0.0, tol2 = 0.0;
+  Eigen::VectorXd hsv = Eigen::VectorXd::Zero(std::max(1, n));
+  std::vector<int> iwork(std::max({1, n, m, p}));
+  const int lwr = 2 * n * n + n * (std::max(n, m + p) + 5) + n * (n + 1) / 2;
+  const int lw2 = n * (2 * maxmp + p) + maxmp * (maxmp + p) +
+                  std::max(n * p + std::max({n * (n + 5), p * (p + 2), 4 * p, 4 * m}), lwr);
+  const int ldwork = std::max(1, lw2) + 64 * (n + m + p);
+  std::vector<double> dwork(ldwork);
+  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, maxmp);
+  ab09fd_("C", "L", "I", "B", "S", "F", &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(), &ldb,
+          c.data(), &ldc, &nq, hsv.data(), &tol1, &tol2, iwork.data(), dwork.data(), &ldwork,
+          &iwarn, &info, kOne, kOne, kOne, kOne, kOne, kOne);
+  if (info != 0) {
+    static const char* const kReasons[] = {
+        "", "the real Schur form of A failed", "reordering of the Schur form failed",
+        "A has an observable or controllable eigenvalue on the imaginary axis",
+        "the Hankel singular values failed"};
+    result.message =
+        "CoprimeBalancedTruncation: SLICOT AB09FD failed with INFO = " + std::to_string(info);
+    if (info > 0 && info <= 4) result.message += std::string(": ") + kReasons[info];
+    return result;
+  }
+  result.reduced.A = Leading(a, nr, nr);
+  result.reduced.B = Leading(b, nr, m);
+  result.reduced.C = Leading(c, p, nr);
+  result.reduced.D = DOrZero(sys);
+  result.hsv = hsv.head(nq);
+  std::ostringstream msg;
+  msg << "AB09FD: coprime factorisation order " << nq << " -> " << nr;
+  if (iwarn % 10 == 1) msg << " (order limited by the minimal realisation)";
+  if (iwarn >= 10) msg << " (" << iwarn / 10 << " pole-assignment stability warnings)";
+  result.message = msg.str();
+  result.ok = (nr == order);
+  if (!result.ok)
+    result.message = "CoprimeBalancedTruncation: got order " + std::to_string(nr) + " instead of " +
+                     std::to_string(order) + ": " + msg.str();
+  return result;
+}
+
+Eigen::VectorXcd Eigenvalues(const Eigen::MatrixXd& A) {
+  assert(A.rows() == A.cols());
+  if (A.rows() == 0) return Eigen::VectorXcd();
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(A, /*computeEigenvectors=*/false);
+  Eigen::VectorXcd ev = solver.eigenvalues();
+  std::vector<std::complex<double>> v(ev.data(), ev.data() + ev.size());
+  std::sort(v.begin(), v.end(), [](const std::complex<double>& x, const std::complex<double>& y) {
+    if (x.real() != y.real()) return x.real() > y.real();
+    return x.imag() > y.imag();
+  });
+  return Eigen::Map<Eigen::VectorXcd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+double MaxRealPart(const Eigen::MatrixXd& A) {
+  if (A.rows() == 0) return -std::numeric_limits<double>::infinity();
+  return Eigenvalues(A)(0).real();
+}
+
+std::complex<double> FrequencyResponse(const StateSpace& sys, int output, int input, double omega) {
+  const int n = sys.states();
+  assert(input >= 0 && input < sys.B.cols());
+  assert(output >= 0 && output < sys.C.rows());
+  const std::complex<double> jw(0.0, omega);
+  std::complex<double> d = 0.0;
+  if (sys.D.size() != 0) d = sys.D(output, input);
+  if (n == 0) return d;
+  Eigen::MatrixXcd m = -sys.A.cast<std::complex<double>>();
+  m.diagonal().array() += jw;
+  const Eigen::VectorXcd x = m.partialPivLu().solve(sys.B.col(input).cast<std::complex<double>>());
+  return (sys.C.row(output).cast<std::complex<double>>() * x)(0) + d;
+}
+
+}  // namespace gyrosyn::model
