@@ -1,26 +1,25 @@
-// Placeholder until the backend lands: reports itself unavailable.
+// Backend "newton": the log-det barrier method with our own damped Newton centring.
 #include "backends.h"
+#include "gyrosyn/solvers/barrier.h"
 
 namespace gyrosyn::solvers::internal {
 namespace {
-class UnbuiltNewtonSolver final : public SdpSolver {
+
+class NewtonSdpSolver final : public SdpSolver {
  public:
-  explicit UnbuiltNewtonSolver(std::string name) : name_(std::move(name)) {}
-  std::string name() const override { return name_; }
-  bool available(std::string* why) const override {
-    if (why) *why = "this backend is not built yet";
-    return false;
-  }
+  std::string name() const override { return "newton"; }
+  bool available(std::string* /*why*/) const override { return true; }
 
  protected:
-  SdpResult DoSolve(const SdpProblem&, const SdpOptions&) const override { return {}; }
-
- private:
-  std::string name_;
+  SdpResult DoSolve(const SdpProblem& problem, const SdpOptions& options) const override {
+    SdpLmiBarrier barrier(problem);
+    std::unique_ptr<CenteringSolver> centering = MakeNewtonCentering();
+    return SolveBarrier(barrier, problem.c, *centering, options);
+  }
 };
+
 }  // namespace
 
-std::unique_ptr<SdpSolver> MakeNewtonSdpSolver() {
-  return std::make_unique<UnbuiltNewtonSolver>("newton");
-}
+std::unique_ptr<SdpSolver> MakeNewtonSdpSolver() { return std::make_unique<NewtonSdpSolver>(); }
+
 }  // namespace gyrosyn::solvers::internal

@@ -40,8 +40,8 @@ class LmiBarrier {
   virtual int num_blocks() const = 0;
   /// Dimension of block j (a diagonal/LP block of dimension d counts d).
   virtual int block_dim(int j) const = 0;
-  /// ν = Σ_j dim_j.
-  int barrier_parameter() const;
+  /// ν = Σ_j dim_j (plus any extra barrier terms an implementation adds).
+  virtual int barrier_parameter() const;
 
   /// F_j(x) as a dense (dim_j × dim_j) matrix, no shift.
   virtual Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
@@ -94,14 +94,18 @@ class SdpLmiBarrier final : public LmiBarrier {
 
 /// Phase I wrapper: variables (x, s) ∈ R^{m+1}, blocks F_j(x) + s·I of the wrapped barrier
 /// (which must outlive it). Minimising s over its domain finds a strictly feasible x (s < 0) or
-/// proves that none exists (optimal s > 0).
+/// proves that none exists (optimal s > 0). With box_radius R > 0 the barrier also contains
+/// −Σ_i log(R² − (x_i − x0_i)²) (2m extra LP terms, not blocks) so that phase I stays bounded
+/// when F grows without bound along some direction; infeasibility is then proved within the box.
 class ShiftedLmiBarrier final : public LmiBarrier {
  public:
-  explicit ShiftedLmiBarrier(LmiBarrier* base);
+  explicit ShiftedLmiBarrier(LmiBarrier* base, Eigen::VectorXd center = {},
+                             double box_radius = 0.0);
 
   int num_vars() const override { return base_->num_vars() + 1; }
   int num_blocks() const override { return base_->num_blocks(); }
   int block_dim(int j) const override { return base_->block_dim(j); }
+  int barrier_parameter() const override;
   Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
                 Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override;
@@ -111,8 +115,12 @@ class ShiftedLmiBarrier final : public LmiBarrier {
 
  private:
   LmiBarrier* base_;
+  Eigen::VectorXd center_;
+  double radius_;
   std::vector<Eigen::MatrixXd> squares_;  // S_j², workspace
   Eigen::VectorXd column_;                // workspace for the (x, s) Hessian column
+  Eigen::VectorXd g_;                     // workspace
+  Eigen::MatrixXd h_;                     // workspace
 };
 
 /// Outcome of one centring: minimise f(x) = t·cᵀx + φ(x) starting from a strictly feasible x.
@@ -158,8 +166,9 @@ struct BarrierSettings {
   double max_mu = 200.0;             ///< adaptive growth never exceeds this
   double min_mu = 2.0;               ///< ... nor goes below this
   double centering_decrement = 0.5;  ///< λ threshold of intermediate centrings
-  double final_decrement = 1e-6;     ///< λ threshold of the last centring
-  int max_newton_per_centering = 200;
+  double final_decrement = 0.05;     ///< λ threshold of the last centring
+  double phase1_box = 1e5;  ///< phase I box radius, relative to 1 + ‖x0‖∞ (0 = no box)
+  int max_newton_per_centering = 50;
   double infeasibility_tolerance = 1e-8;  ///< phase I: optimal s > tol·scale ⇒ infeasible
   double divergence_bound = 1e12;  ///< |cᵀx| or ‖x‖ beyond this (×scale) ⇒ diverging
 };

@@ -1,0 +1,122 @@
+// Damped Newton centring for the barrier method: minimise t·cᵀx + φ(x).
+#include <cmath>
+#include <limits>
+
+#include "gyrosyn/solvers/barrier.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+class NewtonCentering final : public CenteringSolver {
+ public:
+  std::string name() const override { return "newton"; }
+
+  CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
+                         double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
+                         const std::function<bool(const Eigen::VectorXd&)>& stop) override {
+    CenteringResult result;
+    const int m = barrier.num_vars();
+    const double x0_norm = x->lpNorm<Eigen::Infinity>();
+    double phi = 0.0;
+    for (int it = 0; it < max_iterations; ++it) {
+      if (!barrier.Evaluate(*x, 0.0, &phi, &g_, &H_)) {
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "centring started outside the cone";
+        return result;
+      }
+      g_.noalias() += t * c;
+      if (!SolveNewtonSystem(m)) {
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "Newton system could not be factorised";
+        return result;
+      }
+      const double slope = g_.dot(d_);  // = −λ²
+      const double decrement = std::sqrt(std::abs(slope));
+      result.decrement = decrement;
+      if (!std::isfinite(decrement)) {
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "Newton decrement is not finite";
+        return result;
+      }
+      if (decrement <= decrement_tolerance) {
+        result.status = CenteringResult::Status::kCentered;
+        return result;
+      }
+      // Backtracking (Armijo) on f(x + αd) − f(x) = α t cᵀd + φ(x + αd) − φ(x), computed as a
+      // difference of small numbers (t·cᵀx itself is huge at the end of the path).
+      const double cd = t * c.dot(d_);
+      double alpha = 1.0;
+      bool accepted = false;
+      for (int ls = 0; ls < 60; ++ls, alpha *= 0.5) {
+        trial_ = *x + alpha * d_;
+        double phi_trial = 0.0;
+        if (!barrier.Evaluate(trial_, 0.0, &phi_trial, nullptr, nullptr)) continue;
+        const double change = alpha * cd + (phi_trial - phi);
+        // In the quadratic region accept any feasible step: the change is below rounding.
+        if (change <= 0.25 * alpha * slope ||
+            (decrement < 1e-3 && change <= 1e-12 * std::abs(phi))) {
+          accepted = true;
+          break;
+        }
+      }
+      ++result.iterations;
+      if (!accepted) {
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "line search failed";
+        return result;
+      }
+      x->swap(trial_);
+      if (stop && stop(*x)) {
+        result.status = CenteringResult::Status::kStopped;
+        return result;
+      }
+      if (x->lpNorm<Eigen::Infinity>() > 1e12 * (1.0 + x0_norm)) {
+        result.status = CenteringResult::Status::kDiverging;
+        result.message = "iterates diverge (|x| grew by 1e12)";
+        return result;
+      }
+    }
+    result.status = CenteringResult::Status::kFailed;
+    result.message = "centring iteration limit reached";
+    return result;
+  }
+
+ private:
+  // d = −H⁻¹ g from H's lower triangle, Jacobi-equilibrated (D H D with D = diag(H)^−½, which
+  // matters on badly scaled problems); regularises when H is numerically singular.
+  bool SolveNewtonSystem(int m) {
+    scale_.resize(m);
+    for (int i = 0; i < m; ++i) {
+      const double h = H_(i, i);
+      scale_(i) = h > 0.0 && std::isfinite(h) ? 1.0 / std::sqrt(h) : 1.0;
+    }
+    for (int c = 0; c < m; ++c) {
+      H_.col(c).tail(m - c).array() *= scale_.tail(m - c).array() * scale_(c);
+    }
+    llt_.compute(H_);
+    double shift = 0.0;
+    while (llt_.info() != Eigen::Success) {
+      shift = shift == 0.0 ? 1e-14 : shift * 100.0;
+      if (shift > 1e-4) return false;
+      H_.diagonal().array() += shift;  // cumulative, fine for a regularisation
+      llt_.compute(H_);
+    }
+    d_ = -g_.cwiseProduct(scale_);
+    llt_.solveInPlace(d_);
+    d_.array() *= scale_.array();
+    return d_.allFinite();
+  }
+
+  Eigen::VectorXd scale_;
+  Eigen::VectorXd g_, d_, trial_;
+  Eigen::MatrixXd H_;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
+};
+
+}  // namespace
+
+std::unique_ptr<CenteringSolver> MakeNewtonCentering() {
+  return std::make_unique<NewtonCentering>();
+}
+
+}  // namespace gyrosyn::solvers

@@ -1,0 +1,412 @@
+// LmiBarrier defaults, the generic SdpLmiBarrier and the phase-I ShiftedLmiBarrier.
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "gyrosyn/solvers/barrier.h"
+
+namespace gyrosyn::solvers {
+
+int LmiBarrier::barrier_parameter() const {
+  int nu = 0;
+  for (int j = 0; j < num_blocks(); ++j) nu += block_dim(j);
+  return nu;
+}
+
+void LmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const {
+  const int m = num_vars();
+  out->setZero(m);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
+  for (int j = 0; j < num_blocks(); ++j) {
+    const Eigen::MatrixXd offset = BlockValue(j, x);
+    for (int i = 0; i < m; ++i) {
+      x(i) = 1.0;
+      (*out)(i) += (BlockValue(j, x) - offset).cwiseProduct(W[j]).sum();
+      x(i) = 0.0;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// SdpLmiBarrier
+
+namespace {
+
+// One block of the problem, preprocessed for barrier evaluations.
+struct BlockData {
+  int dim = 0;
+  bool diagonal = false;
+  std::vector<int> vars;  // global variable indices, ascending
+
+  // Lower-triangle entries (r ≥ c) of every F_k, concatenated; entries of local var k are
+  // [start[k], start[k+1]). idx = r + c·dim (column-major position), weight = value·(2 if r≠c).
+  std::vector<int> start;
+  std::vector<int> idx;
+  std::vector<double> value;      // F_k[r, c]
+  std::vector<double> weight;     // F_k[r, c]·(r ≠ c ? 2 : 1), so tr(F_k G) = Σ weight·G[idx]
+  Eigen::MatrixXd minus_f0;       // −F0 (dense, full), dense blocks only
+  Eigen::VectorXd minus_f0_diag;  // diagonal blocks
+
+  // G_k = S F_k S. Low-rank route: F_k = P-cover (rows cover_rows) ⇒ G_k = M + Mᵀ, M = S_R (S U)ᵀ.
+  std::vector<bool> use_cover;
+  std::vector<std::vector<int>> cover_rows;
+  std::vector<Eigen::SparseMatrix<double>> cover_u;   // (dim × |R|)
+  std::vector<Eigen::SparseMatrix<double>> sparse_f;  // full F_k when not using the cover
+
+  // Diagonal blocks: per row a, the (global var, value) pairs, vars ascending.
+  std::vector<std::vector<std::pair<int, double>>> rows;
+
+  // Workspace.
+  Eigen::MatrixXd F, S, G, P, Q, M;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::VectorXd d, s_diag;
+};
+
+// Greedy row cover of the symmetric pattern given by lower triplets: returns rows R and the
+// (dim × |R|) matrix U with F = Σ_r e_r u_rᵀ + u_r e_rᵀ.
+void BuildCover(int dim, const std::vector<int>& rr, const std::vector<int>& cc,
+                const std::vector<double>& vv, std::vector<int>* rows,
+                Eigen::SparseMatrix<double>* u) {
+  const size_t n = rr.size();
+  std::vector<bool> covered(n, false);
+  std::vector<int> count(static_cast<size_t>(dim), 0);
+  for (size_t t = 0; t < n; ++t) {
+    ++count[rr[t]];
+    if (cc[t] != rr[t]) ++count[cc[t]];
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  size_t remaining = n;
+  rows->clear();
+  while (remaining > 0) {
+    const int r = static_cast<int>(std::max_element(count.begin(), count.end()) - count.begin());
+    const int col = static_cast<int>(rows->size());
+    rows->push_back(r);
+    for (size_t t = 0; t < n; ++t) {
+      if (covered[t] || (rr[t] != r && cc[t] != r)) continue;
+      covered[t] = true;
+      --remaining;
+      --count[rr[t]];
+      if (cc[t] != rr[t]) --count[cc[t]];
+      if (rr[t] == cc[t]) {
+        trip.emplace_back(r, col, 0.5 * vv[t]);
+      } else {
+        const int other = rr[t] == r ? cc[t] : rr[t];
+        trip.emplace_back(other, col, vv[t]);
+      }
+    }
+  }
+  u->resize(dim, static_cast<int>(rows->size()));
+  u->setFromTriplets(trip.begin(), trip.end());
+}
+
+}  // namespace
+
+struct SdpLmiBarrier::Impl {
+  const SdpProblem* problem = nullptr;
+  std::vector<BlockData> blocks;
+};
+
+SdpLmiBarrier::SdpLmiBarrier(const SdpProblem& problem) : impl_(std::make_unique<Impl>()) {
+  impl_->problem = &problem;
+  impl_->blocks.resize(problem.blocks.size());
+  for (size_t j = 0; j < problem.blocks.size(); ++j) {
+    const SdpBlock& in = problem.blocks[j];
+    BlockData& b = impl_->blocks[j];
+    b.dim = in.dim;
+    b.diagonal = in.diagonal;
+    b.vars = in.vars;
+    const int n = in.dim;
+    if (b.diagonal) {
+      b.minus_f0_diag = -Eigen::VectorXd(Eigen::MatrixXd(in.F0).diagonal());
+      b.rows.assign(static_cast<size_t>(n), {});
+      for (size_t k = 0; k < in.vars.size(); ++k) {
+        for (int col = 0; col < in.F[k].outerSize(); ++col) {
+          for (Eigen::SparseMatrix<double>::InnerIterator it(in.F[k], col); it; ++it) {
+            if (it.row() == it.col() && it.value() != 0.0) {
+              b.rows[it.row()].emplace_back(in.vars[k], it.value());
+            }
+          }
+        }
+      }
+      b.d.resize(n);
+      b.s_diag.resize(n);
+      b.S.setZero(n, n);
+    } else {
+      b.minus_f0 = -Eigen::MatrixXd(in.F0);
+      b.F.resize(n, n);
+      b.S.resize(n, n);
+      b.G.resize(n, n);
+      b.llt = Eigen::LLT<Eigen::MatrixXd>(n);
+    }
+    b.start.push_back(0);
+    b.use_cover.resize(in.vars.size());
+    b.cover_rows.resize(in.vars.size());
+    b.cover_u.resize(in.vars.size());
+    b.sparse_f.resize(in.vars.size());
+    for (size_t k = 0; k < in.vars.size(); ++k) {
+      std::vector<int> rr, cc;
+      std::vector<double> vv;
+      for (int col = 0; col < in.F[k].outerSize(); ++col) {
+        for (Eigen::SparseMatrix<double>::InnerIterator it(in.F[k], col); it; ++it) {
+          if (it.row() < it.col() || it.value() == 0.0) continue;
+          rr.push_back(static_cast<int>(it.row()));
+          cc.push_back(static_cast<int>(it.col()));
+          vv.push_back(it.value());
+          b.idx.push_back(static_cast<int>(it.row() + it.col() * n));
+          b.value.push_back(it.value());
+          b.weight.push_back(it.row() == it.col() ? it.value() : 2.0 * it.value());
+        }
+      }
+      b.start.push_back(static_cast<int>(b.idx.size()));
+      if (!b.diagonal) {
+        BuildCover(n, rr, cc, vv, &b.cover_rows[k], &b.cover_u[k]);
+        b.use_cover[k] = 4 * static_cast<int>(b.cover_rows[k].size()) <= n;
+        if (!b.use_cover[k]) b.sparse_f[k] = in.F[k];
+      }
+    }
+  }
+}
+
+SdpLmiBarrier::~SdpLmiBarrier() = default;
+
+int SdpLmiBarrier::num_vars() const { return impl_->problem->num_vars(); }
+int SdpLmiBarrier::num_blocks() const { return static_cast<int>(impl_->blocks.size()); }
+int SdpLmiBarrier::block_dim(int j) const { return impl_->blocks[j].dim; }
+
+Eigen::MatrixXd SdpLmiBarrier::BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const BlockData& b = impl_->blocks[j];
+  if (b.diagonal) {
+    Eigen::VectorXd d = b.minus_f0_diag;
+    for (int a = 0; a < b.dim; ++a) {
+      for (const auto& [var, v] : b.rows[a]) d(a) += x(var) * v;
+    }
+    return d.asDiagonal();
+  }
+  Eigen::MatrixXd F = b.minus_f0;
+  for (size_t k = 0; k < b.vars.size(); ++k) {
+    const double xk = x(b.vars[k]);
+    for (int t = b.start[k]; t < b.start[k + 1]; ++t) {
+      const int r = b.idx[t] % b.dim, c = b.idx[t] / b.dim;
+      F(r, c) += xk * b.value[t];
+      if (r != c) F(c, r) += xk * b.value[t];
+    }
+  }
+  return F;
+}
+
+bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                             double* value, Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) {
+  const int m = num_vars();
+  assert(x.size() == m);
+  if (gradient) gradient->setZero(m);
+  if (hessian) {
+    if (hessian->rows() != m || hessian->cols() != m) hessian->resize(m, m);
+    hessian->template triangularView<Eigen::Lower>().setZero();
+  }
+  double phi = 0.0;
+  const bool need_inverse = gradient != nullptr || hessian != nullptr;
+  for (BlockData& b : impl_->blocks) {
+    const int n = b.dim;
+    const int nv = static_cast<int>(b.vars.size());
+    if (b.diagonal) {
+      b.d = b.minus_f0_diag.array() + shift;
+      for (int a = 0; a < n; ++a) {
+        for (const auto& [var, v] : b.rows[a]) b.d(a) += x(var) * v;
+      }
+      for (int a = 0; a < n; ++a) {
+        if (!(b.d(a) > 0.0)) return false;
+        phi -= std::log(b.d(a));
+      }
+      b.s_diag = b.d.cwiseInverse();
+      b.S.diagonal() = b.s_diag;
+      if (gradient) {
+        for (int a = 0; a < n; ++a) {
+          for (const auto& [var, v] : b.rows[a]) (*gradient)(var) -= v * b.s_diag(a);
+        }
+      }
+      if (hessian) {
+        for (int a = 0; a < n; ++a) {
+          const double s2 = b.s_diag(a) * b.s_diag(a);
+          const auto& row = b.rows[a];
+          for (size_t p = 0; p < row.size(); ++p) {
+            const double vp = row[p].second * s2;
+            for (size_t q = 0; q <= p; ++q) {
+              (*hessian)(row[p].first, row[q].first) += vp * row[q].second;
+            }
+          }
+        }
+      }
+      continue;
+    }
+    // Dense block: F = −F0 + Σ x_k F_k + shift·I (lower triangle suffices for the Cholesky).
+    b.F = b.minus_f0;
+    double* f = b.F.data();
+    for (int k = 0; k < nv; ++k) {
+      const double xk = x(b.vars[k]);
+      if (xk == 0.0) continue;
+      for (int t = b.start[k]; t < b.start[k + 1]; ++t) f[b.idx[t]] += xk * b.value[t];
+    }
+    b.F.diagonal().array() += shift;
+    b.llt.compute(b.F);
+    if (b.llt.info() != Eigen::Success) return false;
+    const auto& L = b.llt.matrixLLT();
+    double logdet = 0.0;
+    for (int a = 0; a < n; ++a) {
+      const double lii = L(a, a);
+      if (!(lii > 0.0) || !std::isfinite(lii)) return false;
+      logdet += std::log(lii);
+    }
+    phi -= 2.0 * logdet;
+    if (!need_inverse) continue;
+    b.S.setIdentity();
+    b.llt.solveInPlace(b.S);
+    const double* s = b.S.data();
+    if (gradient) {
+      for (int k = 0; k < nv; ++k) {
+        double acc = 0.0;
+        for (int t = b.start[k]; t < b.start[k + 1]; ++t) acc += b.weight[t] * s[b.idx[t]];
+        (*gradient)(b.vars[k]) -= acc;
+      }
+    }
+    if (!hessian) continue;
+    const double* g = b.G.data();
+    for (int k = 0; k < nv; ++k) {
+      // G = S F_k S.
+      if (b.use_cover[k]) {
+        const std::vector<int>& rows = b.cover_rows[k];
+        const int r = static_cast<int>(rows.size());
+        b.P.resize(n, r);
+        for (int c = 0; c < r; ++c) b.P.col(c) = b.S.col(rows[c]);
+        b.Q.noalias() = b.S * b.cover_u[k];
+        b.G.noalias() = b.P * b.Q.transpose();
+        // Only the lower triangle of G is read below: G_lower += (P Qᵀ)ᵀ_lower.
+        for (int c = 0; c < n; ++c) {
+          for (int a = c; a < n; ++a) b.G(a, c) += b.G(c, a);
+        }
+      } else {
+        b.M.noalias() = b.sparse_f[k] * b.S;  // F_k S
+        b.G.noalias() = b.S * b.M;
+      }
+      const int row_var = b.vars[k];
+      double* hcol = hessian->data();
+      const Eigen::Index ld = hessian->rows();
+      for (int i = 0; i <= k; ++i) {
+        double acc = 0.0;
+        for (int t = b.start[i]; t < b.start[i + 1]; ++t) acc += b.weight[t] * g[b.idx[t]];
+        hcol[row_var + ld * b.vars[i]] += acc;
+      }
+    }
+  }
+  *value = phi;
+  return std::isfinite(phi);
+}
+
+const Eigen::MatrixXd& SdpLmiBarrier::inverse(int j) const { return impl_->blocks[j].S; }
+
+void SdpLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const {
+  out->setZero(num_vars());
+  for (size_t j = 0; j < impl_->blocks.size(); ++j) {
+    const BlockData& b = impl_->blocks[j];
+    if (b.diagonal) {
+      for (int a = 0; a < b.dim; ++a) {
+        for (const auto& [var, v] : b.rows[a]) (*out)(var) += v * W[j](a, a);
+      }
+      continue;
+    }
+    // W symmetric: tr(F_k W) = Σ weight·W[lower entries]; symmetrise for robustness.
+    const Eigen::MatrixXd w = 0.5 * (W[j] + W[j].transpose());
+    for (size_t k = 0; k < b.vars.size(); ++k) {
+      double acc = 0.0;
+      for (int t = b.start[k]; t < b.start[k + 1]; ++t) acc += b.weight[t] * w.data()[b.idx[t]];
+      (*out)(b.vars[k]) += acc;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// ShiftedLmiBarrier
+
+ShiftedLmiBarrier::ShiftedLmiBarrier(LmiBarrier* base, Eigen::VectorXd center, double box_radius)
+    : base_(base), center_(std::move(center)), radius_(box_radius) {
+  assert(base != nullptr);
+  assert(radius_ <= 0.0 || center_.size() == base->num_vars());
+  squares_.resize(static_cast<size_t>(base->num_blocks()));
+}
+
+int ShiftedLmiBarrier::barrier_parameter() const {
+  return base_->barrier_parameter() + (radius_ > 0.0 ? 2 * base_->num_vars() : 0);
+}
+
+Eigen::MatrixXd ShiftedLmiBarrier::BlockValue(int j,
+                                              const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const int m = base_->num_vars();
+  Eigen::MatrixXd value = base_->BlockValue(j, x.head(m));
+  value.diagonal().array() += x(m);
+  return value;
+}
+
+bool ShiftedLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                 double* value, Eigen::VectorXd* gradient,
+                                 Eigen::MatrixXd* hessian) {
+  const int m = base_->num_vars();
+  assert(x.size() == m + 1);
+  double box_value = 0.0;
+  if (radius_ > 0.0) {
+    for (int i = 0; i < m; ++i) {
+      const double dx = x(i) - center_(i);
+      const double slack = radius_ * radius_ - dx * dx;
+      if (!(slack > 0.0)) return false;
+      box_value -= std::log(slack);
+    }
+  }
+  if (!base_->Evaluate(x.head(m), x(m) + shift, value, gradient ? &g_ : nullptr,
+                       hessian ? &h_ : nullptr)) {
+    return false;
+  }
+  *value += box_value;
+  if (gradient) {
+    gradient->resize(m + 1);
+    gradient->head(m) = g_;
+    double trace = 0.0;
+    for (int j = 0; j < base_->num_blocks(); ++j) trace += base_->inverse(j).trace();
+    (*gradient)(m) = -trace;
+  }
+  if (hessian) {
+    hessian->resize(m + 1, m + 1);
+    hessian->topLeftCorner(m, m).template triangularView<Eigen::Lower>() = h_;
+    double hss = 0.0;
+    for (int j = 0; j < base_->num_blocks(); ++j) {
+      const Eigen::MatrixXd& S = base_->inverse(j);
+      squares_[j].noalias() = S * S;
+      hss += S.squaredNorm();
+    }
+    base_->Adjoint(squares_, &column_);
+    hessian->row(m).head(m) = column_.transpose();
+    (*hessian)(m, m) = hss;
+  }
+  if (radius_ > 0.0) {
+    // d/dx −log(R² − dx²) = 2dx/(R² − dx²); d² = 2/(R² − dx²) + 4dx²/(R² − dx²)².
+    for (int i = 0; i < m; ++i) {
+      const double dx = x(i) - center_(i);
+      const double slack = radius_ * radius_ - dx * dx;
+      if (gradient) (*gradient)(i) += 2.0 * dx / slack;
+      if (hessian) (*hessian)(i, i) += 2.0 / slack + 4.0 * dx * dx / (slack * slack);
+    }
+  }
+  return true;
+}
+
+void ShiftedLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const {
+  const int m = base_->num_vars();
+  Eigen::VectorXd head;
+  base_->Adjoint(W, &head);
+  out->resize(m + 1);
+  out->head(m) = head;
+  double trace = 0.0;
+  for (const Eigen::MatrixXd& w : W) trace += w.trace();
+  (*out)(m) = trace;
+}
+
+}  // namespace gyrosyn::solvers
