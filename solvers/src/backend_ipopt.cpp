@@ -1,26 +1,28 @@
-// Placeholder until the backend lands: reports itself unavailable.
+// Backend "ipopt": the log-det barrier method, each centring an Ipopt solve (see barrier.h and
+// ipopt_tnlp_internal.h). SdpOptions::backend_options are passed to Ipopt; Ipopt's last return
+// status is kept in SdpResult::backend_status.
 #include "backends.h"
+#include "gyrosyn/solvers/barrier.h"
 
 namespace gyrosyn::solvers::internal {
 namespace {
-class UnbuiltIpoptSolver final : public SdpSolver {
+
+class IpoptSdpSolver final : public SdpSolver {
  public:
-  explicit UnbuiltIpoptSolver(std::string name) : name_(std::move(name)) {}
-  std::string name() const override { return name_; }
-  bool available(std::string* why) const override {
-    if (why) *why = "this backend is not built yet";
-    return false;
-  }
+  std::string name() const override { return "ipopt"; }
+  bool available(std::string* /*why*/) const override { return true; }
 
  protected:
-  SdpResult DoSolve(const SdpProblem&, const SdpOptions&) const override { return {}; }
-
- private:
-  std::string name_;
+  SdpResult DoSolve(const SdpProblem& problem, const SdpOptions& options) const override {
+    SdpLmiBarrier barrier(problem);
+    std::unique_ptr<CenteringSolver> centering =
+        MakeIpoptCentering(options.backend_options, options.verbose);
+    return SolveBarrier(barrier, problem.c, *centering, options);
+  }
 };
+
 }  // namespace
 
-std::unique_ptr<SdpSolver> MakeIpoptSdpSolver() {
-  return std::make_unique<UnbuiltIpoptSolver>("ipopt");
-}
+std::unique_ptr<SdpSolver> MakeIpoptSdpSolver() { return std::make_unique<IpoptSdpSolver>(); }
+
 }  // namespace gyrosyn::solvers::internal

@@ -83,7 +83,9 @@ class PathFollower {
       const Eigen::VectorXd x_before = *x;
       const CenteringResult centred = centering_.Center(
           barrier, c, t, last ? settings_.final_decrement : settings_.centering_decrement,
-          std::min(budget, settings_.max_newton_per_centering), x, stop);
+          std::min(budget, t_centred > 0.0 ? settings_.max_newton_per_centering
+                                           : 4 * settings_.max_newton_per_centering),
+          x, stop);
       *iterations_used_ += centred.iterations;
       out.iterations += centred.iterations;
       out.backend_status = centred.backend_status;
