@@ -25,6 +25,15 @@ struct ElementSpec {
 };
 
 /// Optional distributed shaft segment (consistent mass + gyroscopic matrices, SPEC §2.1).
+///
+/// How segments and lumped elements combine: the lumped elements 1..n0 come first (nodes at
+/// their centres, joined by massless beams of length a_k). The segments then continue the node
+/// chain from the LAST lumped node (shared node; its lumped mass stays there), each adding
+/// `elements` nodes spaced `length / elements` apart; without lumped elements the first segment
+/// starts at a new node at x = 0. Node numbers (bearings, sensors, unbalance) count this chain,
+/// 1-based. Each segment element is a uniform Euler–Bernoulli beam of diameter d: stiffness of
+/// SPEC §2.1 with EI = E π d⁴/64, consistent translational mass (ρA), consistent rotary inertia
+/// ρI ∫N'ᵀN' and consistent polar inertia Jp = 2ρI ∫N'ᵀN' (enters G(p) like the lumped Jp).
 struct ShaftSegmentSpec {
   double length = 0.0;    ///< m, total length of the segment
   double diameter = 0.0;  ///< m, outer diameter
@@ -90,8 +99,12 @@ struct RotorModel {
   Eigen::VectorXd damping_coeffs;    ///< 2 ζ ω_i for those modes (k)
   Eigen::MatrixXd F;                 ///< (2n×nb) force input per plane: ki·e_j (N/A)
   Eigen::MatrixXd Cq;                ///< (ns×2n) sensor map per plane: e_jᵀ
-  Eigen::VectorXd free_free;         ///< ascending free–free ω of (K0, M), rad/s (computed modes)
+  /// Ascending free–free ω of (K0, M), rad/s (rigid modes ≈ 0 included). All 2n modes for up to
+  /// 200 nodes; the lowest 24 (sparse shift-invert solver) for finer meshes, and then only those
+  /// flexible modes are damped.
+  Eigen::VectorXd free_free;
   int unbalance_dof = -1;            ///< 0-based displacement DOF of the unbalance node, or −1
+  Eigen::VectorXd node_positions;    ///< axial node positions x (n), m; node 1 at l_1 / 2
 
   int num_bearings() const { return static_cast<int>(F.cols()); }
   int num_sensors() const { return static_cast<int>(Cq.rows()); }

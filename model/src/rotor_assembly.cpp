@@ -1,0 +1,207 @@
+// Finite-element assembly of the rotor (SPEC §2.1–2.4): lumped elements joined by massless
+// Euler–Bernoulli beams, optional distributed-mass shaft segments, AMB linearisation, modal
+// damping on the free–free flexible modes, actuator and sensor maps.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "gyrosyn/model/rotor.h"
+#include "rotor_internal.h"
+#include "sparse_modes.h"
+
+namespace gyrosyn::model {
+namespace {
+
+using Triplets = std::vector<Eigen::Triplet<double>>;
+using Matrix4 = Eigen::Matrix4d;
+
+// Number of modes of (K0, M) computed by the sparse path (nodes > kDenseNodeLimit).
+constexpr int kDenseNodeLimit = 200;
+constexpr int kSparseModeCount = 24;
+
+// Euler–Bernoulli beam stiffness for DOFs [w1, θ1, w2, θ2] (SPEC §2.1).
+Matrix4 BeamStiffness(double EI, double a) {
+  Matrix4 k;
+  k << 12, 6 * a, -12, 6 * a,               //
+      6 * a, 4 * a * a, -6 * a, 2 * a * a,  //
+      -12, -6 * a, 12, -6 * a,              //
+      6 * a, 2 * a * a, -6 * a, 4 * a * a;
+  return EI / (a * a * a) * k;
+}
+
+// Consistent translational mass of a uniform beam element (mass per length mu).
+Matrix4 ConsistentMass(double mu, double L) {
+  Matrix4 m;
+  m << 156, 22 * L, 54, -13 * L,              //
+      22 * L, 4 * L * L, 13 * L, -3 * L * L,  //
+      54, 13 * L, 156, -22 * L,               //
+      -13 * L, -3 * L * L, -22 * L, 4 * L * L;
+  return mu * L / 420.0 * m;
+}
+
+// ∫ N'ᵀ N' dx · density: consistent rotary (Rayleigh) inertia for density ρI, and the consistent
+// polar-inertia (gyroscopic) matrix for density ρIp = 2ρI.
+Matrix4 ConsistentRotary(double density, double L) {
+  Matrix4 m;
+  m << 36, 3 * L, -36, 3 * L,            //
+      3 * L, 4 * L * L, -3 * L, -L * L,  //
+      -36, -3 * L, 36, -3 * L,           //
+      3 * L, -L * L, -3 * L, 4 * L * L;
+  return density / (30.0 * L) * m;
+}
+
+void AddBlock(Triplets& t, int node, const Matrix4& block) {
+  const int base = 2 * node;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      if (block(i, j) != 0.0) t.emplace_back(base + i, base + j, block(i, j));
+}
+
+Eigen::SparseMatrix<double> FromTriplets(int n, const Triplets& t) {
+  Eigen::SparseMatrix<double> m(n, n);
+  m.setFromTriplets(t.begin(), t.end());
+  m.makeCompressed();
+  return m;
+}
+
+// Shift for the sparse shift-invert eigensolver: −1 % of the Rayleigh quotient of a smooth
+// bending shape, M-orthogonalised against the two rigid modes (an upper bound on the first
+// flexible eigenvalue, so K0 − σM is positive definite and the rigid modes stay the nearest).
+double EstimateShift(const Eigen::SparseMatrix<double>& K0, const Eigen::SparseMatrix<double>& M,
+                     const Eigen::VectorXd& x) {
+  const int n = static_cast<int>(x.size());
+  Eigen::VectorXd r1 = Eigen::VectorXd::Zero(2 * n), r2 = r1, v = r1;
+  const double c = x.mean();
+  for (int i = 0; i < n; ++i) {
+    const double s = x[i] - c;
+    r1[2 * i] = 1.0;
+    r2[2 * i] = s;
+    r2[2 * i + 1] = 1.0;
+    v[2 * i] = s * s;
+    v[2 * i + 1] = 2.0 * s;
+  }
+  auto mdot = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return a.dot(M * b); };
+  r2 -= mdot(r1, r2) / mdot(r1, r1) * r1;
+  v -= mdot(r1, v) / mdot(r1, r1) * r1;
+  v -= mdot(r2, v) / mdot(r2, r2) * r2;
+  const double rq = v.dot(K0 * v) / mdot(v, v);
+  return rq > 0.0 && std::isfinite(rq) ? -0.01 * rq : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+Eigen::MatrixXd RotorModel::DampingDense() const {
+  const Eigen::MatrixXd MPhi = M * damping_modes;
+  return MPhi * damping_coeffs.asDiagonal() * MPhi.transpose();
+}
+
+RotorModel AssembleRotor(const RotorSpec& spec) {
+  internal::ValidateRotorSpec(spec);
+
+  RotorModel model;
+  model.spec = spec;
+  const int n = internal::NodeCount(spec);
+  const int N = 2 * n;
+  model.nodes = n;
+  model.dofs_per_plane = N;
+  model.node_positions = Eigen::VectorXd::Zero(n);
+
+  Triplets tm, tk, tj;
+  const double E = spec.youngs_modulus, rho = spec.density;
+
+  // Lumped elements at their centre nodes, joined by massless beams of length a_k.
+  const int n0 = static_cast<int>(spec.elements.size());
+  const double EI_shaft = E * M_PI * std::pow(spec.shaft_diameter, 4) / 64.0;
+  for (int k = 0; k < n0; ++k) {
+    const ElementSpec& e = spec.elements[k];
+    const double m = e.mass ? *e.mass : rho * M_PI * e.radius * e.radius * e.length;
+    const double jd = m * (3.0 * e.radius * e.radius + e.length * e.length) / 12.0;
+    const double jp = m * e.radius * e.radius / 2.0;
+    tm.emplace_back(2 * k, 2 * k, m);
+    tm.emplace_back(2 * k + 1, 2 * k + 1, jd);
+    tj.emplace_back(2 * k + 1, 2 * k + 1, jp);
+    if (k == 0) {
+      model.node_positions[0] = e.length / 2.0;
+    } else {
+      const double a = (spec.elements[k - 1].length + e.length) / 2.0;
+      model.node_positions[k] = model.node_positions[k - 1] + a;
+      AddBlock(tk, k - 1, BeamStiffness(EI_shaft, a));
+    }
+  }
+
+  // Distributed shaft segments continue the chain from the last node.
+  int node = n0 > 0 ? n0 - 1 : 0;
+  for (const ShaftSegmentSpec& s : spec.shaft_segments) {
+    const double d = s.diameter;
+    const double area = M_PI * d * d / 4.0, I = M_PI * std::pow(d, 4) / 64.0;
+    const double L = s.length / s.elements;
+    const Matrix4 ke = BeamStiffness(E * I, L);
+    const Matrix4 me = ConsistentMass(rho * area, L) + ConsistentRotary(rho * I, L);
+    const Matrix4 je = ConsistentRotary(2.0 * rho * I, L);
+    for (int e = 0; e < s.elements; ++e, ++node) {
+      AddBlock(tk, node, ke);
+      AddBlock(tm, node, me);
+      AddBlock(tj, node, je);
+      model.node_positions[node + 1] = model.node_positions[node] + L;
+    }
+  }
+
+  model.M = FromTriplets(N, tm);
+  model.K0 = FromTriplets(N, tk);
+  model.Jp = FromTriplets(N, tj);
+  model.total_mass = internal::TotalMass(spec);
+
+  // AMB linearisation (SPEC §2.3).
+  model.bearings = internal::LineariseBearings(spec, model.total_mass);
+  const int nb = static_cast<int>(spec.bearing_elements.size());
+  Triplets th, tv;
+  model.F = Eigen::MatrixXd::Zero(N, nb);
+  for (int j = 0; j < nb; ++j) {
+    const int dof = 2 * (spec.bearing_elements[j] - 1);
+    th.emplace_back(dof, dof, -model.bearings.kx_h);
+    tv.emplace_back(dof, dof, -model.bearings.kx_v);
+    model.F(dof, j) = model.bearings.ki;
+  }
+  model.Kh = model.K0 + FromTriplets(N, th);
+  model.Kv = model.K0 + FromTriplets(N, tv);
+  model.Kh.makeCompressed();
+  model.Kv.makeCompressed();
+
+  const std::vector<int>& sensors =
+      spec.sensor_elements.empty() ? spec.bearing_elements : spec.sensor_elements;
+  model.Cq = Eigen::MatrixXd::Zero(static_cast<int>(sensors.size()), N);
+  for (size_t s = 0; s < sensors.size(); ++s) model.Cq(s, 2 * (sensors[s] - 1)) = 1.0;
+
+  model.unbalance_dof = spec.unbalance_element > 0 ? 2 * (spec.unbalance_element - 1) : -1;
+
+  // Free–free modes of (K0, M) and modal damping on the flexible ones (SPEC §2.4).
+  internal::ModesOptions options;
+  options.dense_limit = 2 * kDenseNodeLimit;
+  options.count = std::min(N, kSparseModeCount);
+  if (n > kDenseNodeLimit) options.shift = EstimateShift(model.K0, model.M, model.node_positions);
+  const internal::ModesResult modes = internal::LowestModes(model.K0, model.M, options);
+  if (!modes.ok) {
+    throw std::runtime_error(spec.source + ": free-free modal analysis failed: " + modes.message);
+  }
+  const int count = static_cast<int>(modes.eigenvalues.size());
+  model.free_free.resize(count);
+  for (int i = 0; i < count; ++i)
+    model.free_free[i] = std::sqrt(std::max(modes.eigenvalues[i], 0.0));
+  const double omega_max = count > 0 ? model.free_free.maxCoeff() : 0.0;
+  std::vector<int> flexible;
+  for (int i = 0; i < count; ++i) {
+    if (model.free_free[i] >= 1e-3 * omega_max && omega_max > 0.0) flexible.push_back(i);
+  }
+  model.damping_modes.resize(N, static_cast<int>(flexible.size()));
+  model.damping_coeffs.resize(static_cast<int>(flexible.size()));
+  for (size_t i = 0; i < flexible.size(); ++i) {
+    model.damping_modes.col(i) = modes.eigenvectors.col(flexible[i]);
+    model.damping_coeffs[i] = 2.0 * spec.modal_damping * model.free_free[flexible[i]];
+  }
+  return model;
+}
+
+}  // namespace gyrosyn::model
