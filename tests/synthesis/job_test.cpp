@@ -1,0 +1,285 @@
+// Job files (SPEC §9): defaults, every key, TOML/JSON equivalence, path resolution, overrides, and
+// one test per kind of bad input (message names file, line, key and rule).
+#include "gyrosyn/synthesis/job.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace gyrosyn::synthesis {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+constexpr char kFullJob[] = R"(rotor = "rotors/heavy.toml"
+
+[reduction]
+method = "balanced"
+modes_per_plane = 4
+
+[weights]
+displacement_ref = 2e-4
+velocity_ref = 0.2
+current_ref = 0.25
+sensor_noise = 3e-5
+
+[synthesis]
+grid_points = 11
+rate = 10
+lyapunov = "paper"
+gamma_mode = "paper"
+solver = "csdp"
+certify = true
+
+[simulation]
+acceleration = 13.05
+controller = "gs"
+current_limit = 2.5
+
+[tuning]
+algorithm = "cobyla"
+max_evals = 7
+)";
+
+// The message of the std::invalid_argument thrown by `f`, or "" when nothing was thrown.
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string TomlError(const std::string& text) {
+  return ErrorOf([&] { ParseJobToml(text, "job.toml", "/base"); });
+}
+
+TEST(JobTest, EmptyJobHasSpecDefaults) {
+  const JobSpec job = ParseJobToml("", "job.toml");
+  EXPECT_TRUE(job.rotor.empty());
+  EXPECT_EQ(job.method, model::ReductionMethod::kModal);
+  EXPECT_EQ(job.modes_per_plane, 3);
+  EXPECT_EQ(job.weights.displacement_ref, 1e-4);
+  EXPECT_EQ(job.weights.velocity_ref, 0.1);
+  EXPECT_EQ(job.weights.current_ref, 0.5);
+  EXPECT_EQ(job.weights.sensor_noise, 1e-4);
+  EXPECT_EQ(job.grid_points, 21);
+  EXPECT_EQ(job.rate, 26.1);
+  EXPECT_EQ(job.lyapunov, LyapunovStructure::kAffine);
+  EXPECT_EQ(job.gamma_mode, GammaMode::kPhysical);
+  EXPECT_EQ(job.solver, "ipopt");
+  EXPECT_FALSE(job.certify);
+  EXPECT_EQ(job.acceleration, 26.1);
+  EXPECT_EQ(job.controller, "both");
+  EXPECT_EQ(job.current_limit, 0.0);
+  EXPECT_EQ(job.tuning_algorithm, "bobyqa");
+  EXPECT_EQ(job.max_evals, 50);
+  // The defaults struct and an empty file agree.
+  EXPECT_EQ(job.ToJson(), JobSpec{}.ToJson());
+}
+
+TEST(JobTest, EveryKeyIsRead) {
+  const JobSpec job = ParseJobToml(kFullJob, "/jobs/j.toml", "/jobs");
+  EXPECT_EQ(job.rotor, "/jobs/rotors/heavy.toml");
+  EXPECT_EQ(job.method, model::ReductionMethod::kBalanced);
+  EXPECT_EQ(job.modes_per_plane, 4);
+  EXPECT_EQ(job.weights.displacement_ref, 2e-4);
+  EXPECT_EQ(job.weights.velocity_ref, 0.2);
+  EXPECT_EQ(job.weights.current_ref, 0.25);
+  EXPECT_EQ(job.weights.sensor_noise, 3e-5);
+  EXPECT_EQ(job.grid_points, 11);
+  EXPECT_EQ(job.rate, 10.0);  // an integer is accepted for a real key
+  EXPECT_EQ(job.lyapunov, LyapunovStructure::kPaper);
+  EXPECT_EQ(job.gamma_mode, GammaMode::kPaper);
+  EXPECT_EQ(job.solver, "csdp");
+  EXPECT_TRUE(job.certify);
+  EXPECT_EQ(job.acceleration, 13.05);
+  EXPECT_EQ(job.controller, "gs");
+  EXPECT_EQ(job.current_limit, 2.5);
+  EXPECT_EQ(job.tuning_algorithm, "cobyla");
+  EXPECT_EQ(job.max_evals, 7);
+
+  const SynthesisOptions opts = job.ToSynthesisOptions();
+  EXPECT_EQ(opts.grid_points, 11);
+  EXPECT_EQ(opts.rate, 10.0);
+  EXPECT_EQ(opts.lyapunov, LyapunovStructure::kPaper);
+  EXPECT_EQ(opts.gamma_mode, GammaMode::kPaper);
+  EXPECT_EQ(opts.solver, "csdp");
+  EXPECT_EQ(opts.weights.current_ref, 0.25);
+  EXPECT_TRUE(opts.extra_speeds.empty());
+}
+
+TEST(JobTest, JsonWithTheSameKeysGivesTheSameJob) {
+  const JobSpec from_toml = ParseJobToml(kFullJob, "j.toml", "/jobs");
+  const JobSpec from_json = ParseJobJson(from_toml.ToJson(), "j.json", "/elsewhere");
+  // The rotor path is already absolute, so the base folder no longer matters.
+  EXPECT_EQ(from_json.ToJson(), from_toml.ToJson());
+  const JobSpec partial =
+      ParseJobJson(nlohmann::json::parse(R"({"synthesis": {"grid_points": 5}})"), "j.json");
+  EXPECT_EQ(partial.grid_points, 5);
+  EXPECT_EQ(partial.modes_per_plane, 3);
+}
+
+TEST(JobTest, RotorPathsResolveAgainstTheJobFolder) {
+  EXPECT_EQ(ParseJobToml("rotor = \"../r.toml\"", "j.toml", "/a/b").rotor, "/a/r.toml");
+  EXPECT_EQ(ParseJobToml("rotor = \"/abs/r.toml\"", "j.toml", "/a/b").rotor, "/abs/r.toml");
+  EXPECT_EQ(ParseJobToml("rotor = \"r.toml\"", "j.toml", "").rotor, "r.toml");
+}
+
+TEST(JobTest, LoadJobFileReadsTomlAndJsonFromDisk) {
+  const auto dir = std::filesystem::temp_directory_path() / "gyrosyn_job_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir / "a.toml") << "rotor = \"r.toml\"\n[synthesis]\ngrid_points = 4\n";
+    std::ofstream(dir / "a.json") << R"({"rotor": "r.toml", "synthesis": {"grid_points": 4}})";
+  }
+  const JobSpec t = LoadJobFile((dir / "a.toml").string());
+  const JobSpec j = LoadJobFile((dir / "a.json").string());
+  EXPECT_EQ(t.grid_points, 4);
+  EXPECT_EQ(t.rotor, (dir / "r.toml").lexically_normal().string());
+  EXPECT_EQ(j.ToJson(), t.ToJson());
+  EXPECT_THAT(ErrorOf([&] { LoadJobFile((dir / "missing.toml").string()); }),
+              AllOf(HasSubstr("missing.toml"), HasSubstr("no such file")));
+  EXPECT_THAT(ErrorOf([&] { LoadJobFile(dir.string()); }), HasSubstr("is a directory"));
+  { std::ofstream(dir / "bad.json") << "{ not json"; }
+  EXPECT_THAT(ErrorOf([&] { LoadJobFile((dir / "bad.json").string()); }),
+              AllOf(HasSubstr("bad.json"), HasSubstr("not valid JSON")));
+  EXPECT_EQ(LoadJobFileOrDefault("").ToJson(), JobSpec{}.ToJson());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(JobTest, GridPointsBelowTwoNamesFileLineKeyAndRule) {
+  EXPECT_EQ(TomlError("[synthesis]\nrate = 1.0\ngrid_points = 1\n"),
+            "job.toml:3: key 'synthesis.grid_points': must be an integer ≥ 2 (and ≤ 2001), got 1");
+}
+
+TEST(JobTest, WrongTypesAreRejected) {
+  EXPECT_THAT(TomlError("[synthesis]\ngrid_points = 2.5\n"),
+              AllOf(StartsWith("job.toml:2: key 'synthesis.grid_points'"),
+                    HasSubstr("must be an integer"), HasSubstr("floating-point")));
+  EXPECT_THAT(TomlError("[synthesis]\ngrid_points = \"21\"\n"), HasSubstr("got a string"));
+  EXPECT_THAT(TomlError("[synthesis]\ncertify = \"yes\"\n"),
+              AllOf(HasSubstr("'synthesis.certify'"), HasSubstr("must be a boolean")));
+  EXPECT_THAT(TomlError("[weights]\ncurrent_ref = true\n"),
+              AllOf(HasSubstr("'weights.current_ref'"), HasSubstr("must be a number")));
+  EXPECT_THAT(TomlError("rotor = 3\n"),
+              AllOf(StartsWith("job.toml:1: key 'rotor'"), HasSubstr("must be a string")));
+  EXPECT_THAT(TomlError("synthesis = 3\n"),
+              AllOf(HasSubstr("key 'synthesis'"), HasSubstr("must be a table")));
+  EXPECT_THAT(TomlError("[reduction]\nmodes_per_plane = [3]\n"), HasSubstr("got an array"));
+  EXPECT_THAT(TomlError("[tuning]\nmax_evals = 1979-05-27\n"), HasSubstr("got a date/time"));
+}
+
+TEST(JobTest, OutOfRangeValuesAreRejected) {
+  EXPECT_THAT(TomlError("[synthesis]\nrate = -1.0\n"),
+              AllOf(StartsWith("job.toml:2: key 'synthesis.rate'"), HasSubstr("≥ 0")));
+  EXPECT_THAT(TomlError("[synthesis]\nrate = nan\n"), HasSubstr("finite"));
+  EXPECT_THAT(TomlError("[synthesis]\nrate = inf\n"), HasSubstr("finite"));
+  EXPECT_THAT(TomlError("[reduction]\nmodes_per_plane = 0\n"),
+              AllOf(HasSubstr("'reduction.modes_per_plane'"), HasSubstr("≥ 1")));
+  EXPECT_THAT(TomlError("[weights]\ndisplacement_ref = 0.0\n"), HasSubstr("> 0"));
+  EXPECT_THAT(TomlError("[simulation]\nacceleration = -26.1\n"), HasSubstr("> 0"));
+  EXPECT_THAT(TomlError("[simulation]\ncurrent_limit = -1\n"), HasSubstr("≥ 0"));
+  EXPECT_THAT(TomlError("[tuning]\nmax_evals = 0\n"), HasSubstr("≥ 1"));
+  EXPECT_THAT(TomlError("[synthesis]\ngrid_points = 99999999999\n"), HasSubstr("≤ 2001"));
+  EXPECT_THAT(TomlError("rotor = \"\"\n"), HasSubstr("non-empty"));
+}
+
+TEST(JobTest, UnknownNamesAreRejected) {
+  EXPECT_THAT(TomlError("[synthesis]\nlyapunov = \"quadratic\"\n"),
+              AllOf(StartsWith("job.toml:2: key 'synthesis.lyapunov'"),
+                    HasSubstr("'affine', 'constant' or 'paper'"), HasSubstr("'quadratic'")));
+  EXPECT_THAT(TomlError("[synthesis]\ngamma_mode = \"h2\"\n"), HasSubstr("'physical' or 'paper'"));
+  EXPECT_THAT(TomlError("[synthesis]\nsolver = \"mosek\"\n"), HasSubstr("'ipopt'"));
+  EXPECT_THAT(TomlError("[reduction]\nmethod = \"svd\"\n"), HasSubstr("'modal'"));
+  EXPECT_THAT(TomlError("[simulation]\ncontroller = \"pid\"\n"), HasSubstr("'both'"));
+  EXPECT_THAT(TomlError("[tuning]\nalgorithm = \"cmaes\"\n"), HasSubstr("'bobyqa'"));
+}
+
+TEST(JobTest, UnknownKeysAreRejected) {
+  EXPECT_THAT(TomlError("\n\n[synthesis]\ngrid_point = 3\n"),
+              AllOf(StartsWith("job.toml:4: key 'synthesis.grid_point'"), HasSubstr("unknown key"),
+                    HasSubstr("grid_points")));
+  EXPECT_THAT(TomlError("[solver]\nname = \"ipopt\"\n"),
+              AllOf(StartsWith("job.toml:1: key 'solver'"), HasSubstr("unknown key")));
+  EXPECT_THAT(TomlError("speed = 3\n"), HasSubstr("unknown key"));
+  EXPECT_THAT(ErrorOf([] {
+                ParseJobJson(nlohmann::json::parse(R"({"synthesis": {"grid": 3}})"), "j.json");
+              }),
+              AllOf(StartsWith("j.json: key 'synthesis.grid'"), HasSubstr("unknown key")));
+  EXPECT_THAT(ErrorOf([] { ParseJobJson(nlohmann::json::array(), "j.json"); }),
+              HasSubstr("must be a table/object"));
+}
+
+TEST(JobTest, InvalidTomlNamesTheLine) {
+  EXPECT_THAT(TomlError("[synthesis]\ngrid_points = = 3\n"),
+              AllOf(StartsWith("job.toml:2:"), HasSubstr("not valid TOML")));
+}
+
+TEST(JobTest, OverridesReplaceJobValuesAndAreValidated) {
+  JobSpec job = ParseJobToml(kFullJob, "j.toml", "/jobs");
+  JobOverrides o;
+  o.grid_points = 5;
+  o.rate = 0.0;
+  o.lyapunov = "constant";
+  o.method = "modal";
+  o.modes_per_plane = 2;
+  o.solver = "ipopt";
+  o.rotor = "/r/mbc500.toml";
+  ApplyOverrides(o, &job);
+  EXPECT_EQ(job.grid_points, 5);
+  EXPECT_EQ(job.rate, 0.0);
+  EXPECT_EQ(job.lyapunov, LyapunovStructure::kConstant);
+  EXPECT_EQ(job.method, model::ReductionMethod::kModal);
+  EXPECT_EQ(job.modes_per_plane, 2);
+  EXPECT_EQ(job.solver, "ipopt");
+  EXPECT_EQ(job.rotor, "/r/mbc500.toml");
+  EXPECT_EQ(job.gamma_mode, GammaMode::kPaper);  // not overridden
+  EXPECT_EQ(job.Origin("synthesis.grid_points"), "command line: --grid");
+  EXPECT_EQ(job.Origin("synthesis.gamma_mode"), "j.toml:15: key 'synthesis.gamma_mode'");
+
+  auto error = [](JobOverrides bad) {
+    JobSpec j;
+    return ErrorOf([&] { ApplyOverrides(bad, &j); });
+  };
+  JobOverrides bad;
+  bad.grid_points = 1;
+  EXPECT_THAT(error(bad), StartsWith("command line: --grid: must be an integer ≥ 2"));
+  bad = {};
+  bad.rate = -0.5;
+  EXPECT_THAT(error(bad), StartsWith("command line: --rate: must be a finite number ≥ 0"));
+  bad = {};
+  bad.lyapunov = "full";
+  EXPECT_THAT(error(bad), StartsWith("command line: --lyapunov: must be one of"));
+  bad = {};
+  bad.modes_per_plane = -3;
+  EXPECT_THAT(error(bad), StartsWith("command line: --modes-per-plane"));
+  bad = {};
+  bad.gamma_mode = "H2";
+  EXPECT_THAT(error(bad), StartsWith("command line: --gamma-mode"));
+}
+
+TEST(JobTest, ModesPerPlaneIsCheckedAgainstTheRotor) {
+  EXPECT_NO_THROW(CheckModesPerPlane(1, 6, "x"));
+  EXPECT_NO_THROW(CheckModesPerPlane(6, 6, "x"));
+  EXPECT_THAT(ErrorOf([] { CheckModesPerPlane(7, 6, "command line: --modes-per-plane"); }),
+              AllOf(StartsWith("command line: --modes-per-plane: must be an integer in [1, 6]"),
+                    HasSubstr("got 7")));
+  const JobSpec job = ParseJobToml("[reduction]\nmodes_per_plane = 9\n", "j.toml");
+  EXPECT_THAT(
+      ErrorOf([&] {
+        CheckModesPerPlane(job.modes_per_plane, 6, job.Origin("reduction.modes_per_plane"));
+      }),
+      StartsWith("j.toml:2: key 'reduction.modes_per_plane': must be an integer in [1, 6]"));
+}
+
+}  // namespace
+}  // namespace gyrosyn::synthesis

@@ -1,0 +1,209 @@
+// `gyrosyn synth` / `gyrosyn verify` end to end on small configurations (r = 2, grid 3): exit
+// codes (0 / 1 computation failed / 2 bad input), files written only on success, SPEC §8 keys,
+// job file + flag precedence, verify re-running from the file alone.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+struct RunResult {
+  int code = -1;
+  std::string output;  // stdout + stderr
+};
+
+RunResult RunGyrosyn(const std::string& args, const std::string& env = "") {
+  const fs::path log =
+      fs::temp_directory_path() / ("gyrosyn_synth_cli_" + std::to_string(::getpid()) + ".log");
+  const std::string cmd =
+      env + " '" + std::string(GYROSYN_EXECUTABLE) + "' " + args + " > '" + log.string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::ostringstream s;
+  s << in.rdbuf();
+  r.output = s.str();
+  fs::remove(log);
+  return r;
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("gyrosyn_synth_cli_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+bool AnyGainsFile(const fs::path& dir) {
+  for (const char* f : {"gains.json", "gains.mat", "gains.csv", "gains.h"}) {
+    if (fs::exists(dir / f)) return true;
+  }
+  return false;
+}
+
+const std::string kSmall = " --modes-per-plane 2 --grid 3";
+
+TEST(SynthCliTest, BadFlagsExitTwoWithAMessageAndWriteNothing) {
+  const fs::path dir = TempDir("bad_flags");
+  const std::string out = " --out '" + (dir / "out").string() + "'";
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c :
+       {Case{"--grid 1", "--grid: must be an integer ≥ 2"},
+        Case{"--rate -1", "--rate: must be a finite number ≥ 0"},
+        Case{"--lyapunov quadratic", "--lyapunov: must be one of"},
+        Case{"--gamma-mode h2", "--gamma-mode: must be one of"},
+        Case{"--method svd", "--method: must be one of"},
+        Case{"--solver mosek", "--solver: must be one of"},
+        Case{"--modes-per-plane 0", "--modes-per-plane"},
+        Case{"--modes-per-plane 7", "must be an integer in [1, 6]"}, Case{"--grid abc", "grid"},
+        Case{"--rotor /nonexistent/rotor.toml", "/nonexistent/rotor.toml"},
+        Case{"--job /nonexistent/job.toml", "/nonexistent/job.toml"}}) {
+    const RunResult r = RunGyrosyn("synth " + c.args + out);
+    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr(c.message)) << c.args;
+    EXPECT_FALSE(fs::exists(dir / "out")) << c.args;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SynthCliTest, BadJobKeysExitTwoNamingFileLineAndKey) {
+  const fs::path dir = TempDir("bad_job");
+  const fs::path job = dir / "job.toml";
+  { std::ofstream(job) << "[synthesis]\ngrid_points = 1\n"; }
+  RunResult r =
+      RunGyrosyn("synth --job '" + job.string() + "' --out '" + (dir / "out").string() + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(job.string() + ":2: key 'synthesis.grid_points': must be an "
+                                                 "integer ≥ 2"));
+  { std::ofstream(job) << "[synthesis]\nstructure = \"affine\"\n"; }
+  r = RunGyrosyn("synth --job '" + job.string() + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("unknown key"));
+  { std::ofstream(job) << "[reduction]\nmodes_per_plane = 40\n"; }
+  r = RunGyrosyn("synth --job '" + job.string() + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(job.string() + ":2: key 'reduction.modes_per_plane'"));
+  EXPECT_FALSE(AnyGainsFile(dir / "out"));
+  fs::remove_all(dir);
+}
+
+// A backend that cannot run (its program is not on PATH) is a computation failure: exit 1, the
+// solver's status in the message, and no gains.* written.
+TEST(SynthCliTest, SolverFailureExitsOneAndWritesNothing) {
+  const fs::path dir = TempDir("solver_failure");
+  const RunResult r = RunGyrosyn("synth" + kSmall + " --solver csdp --out '" + dir.string() + "'",
+                                 "env PATH=/nonexistent-gyrosyn-path");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("status error"));
+  EXPECT_THAT(r.output, HasSubstr("no gains files written"));
+  EXPECT_FALSE(AnyGainsFile(dir));
+  fs::remove_all(dir);
+}
+
+TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
+  const fs::path dir = TempDir("ok");
+  const fs::path sdpa = dir / "lmi.dat-s";
+  const RunResult r = RunGyrosyn("synth" + kSmall + " --out '" + dir.string() +
+                                 "' --export-sdpa '" + sdpa.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("lower bound"));
+  EXPECT_THAT(r.output, HasSubstr("verification on 21 speeds"));
+  for (const char* f : {"gains.json", "gains.mat", "gains.csv", "gains.h"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
+  }
+  EXPECT_GT(fs::file_size(sdpa), 0u);
+
+  json j;
+  std::ifstream(dir / "gains.json") >> j;
+  for (const char* key : {"gamma", "gamma_lower_bound", "lyapunov", "gamma_mode", "modes_per_plane",
+                          "states", "grid", "rate", "solver", "schedule", "verification", "lq"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["modes_per_plane"], 2);
+  EXPECT_EQ(j["states"], 8);
+  EXPECT_EQ(j["grid"].size(), 3u);
+  EXPECT_EQ(j["schedule"].size(), 3u);
+  EXPECT_EQ(j["lyapunov"], "affine");
+  EXPECT_EQ(j["solver"]["status"], "optimal");
+  EXPECT_GE(j["gamma"].get<double>(), j["gamma_lower_bound"].get<double>() * (1 - 1e-6));
+  EXPECT_LT(j["verification"]["reduced_max_real"].get<double>(), 0.0);
+  EXPECT_EQ(j["lq"]["p"], 1042.0);
+  const bool full_stable = j["verification"]["full_stable"].get<bool>();
+  EXPECT_EQ(full_stable, j["verification"]["full_max_real"].get<double>() < 0.0);
+  if (!full_stable) EXPECT_THAT(r.output, HasSubstr("SPILLOVER"));
+
+  // gains.h of a real run compiles as C99.
+  if (std::system("cc --version > /dev/null 2>&1") == 0) {
+    {
+      std::ofstream(dir / "use.c")
+          << "#include \"gains.h\"\nint f(double p) { double K[GYROSYN_NU][GYROSYN_N], "
+             "L[GYROSYN_N][GYROSYN_NY]; gyrosyn_gain_at(p, K, L); return K[0][0] > 0; }\n";
+    }
+    EXPECT_EQ(std::system(("cc -std=c99 -Wall -Werror -c -I'" + dir.string() + "' '" +
+                           (dir / "use.c").string() + "' -o '" + (dir / "use.o").string() + "'")
+                              .c_str()),
+              0);
+  }
+
+  // verify re-runs from the file alone and agrees with what synth stored.
+  const RunResult v = RunGyrosyn("verify --gains '" + (dir / "gains.json").string() + "' --json");
+  EXPECT_EQ(v.code, full_stable && j["verification"]["lmi_ok"].get<bool>() ? 0 : 1) << v.output;
+  const json vj = json::parse(v.output);
+  EXPECT_EQ(vj["full_stable"], full_stable);
+  EXPECT_NEAR(vj["reduced_max_real"].get<double>(),
+              j["verification"]["reduced_max_real"].get<double>(), 1e-9);
+  EXPECT_NEAR(vj["full_max_real"].get<double>(), j["verification"]["full_max_real"].get<double>(),
+              1e-9);
+  const RunResult text = RunGyrosyn("verify --gains '" + (dir / "gains.json").string() + "'");
+  EXPECT_THAT(text.output, HasSubstr("verdict"));
+  fs::remove_all(dir);
+}
+
+TEST(SynthCliTest, FlagsOverrideTheJobFile) {
+  const fs::path dir = TempDir("override");
+  const fs::path job = dir / "job.toml";
+  {
+    std::ofstream(job) << "[reduction]\nmodes_per_plane = 2\n[synthesis]\ngrid_points = "
+                          "5\nlyapunov = \"constant\"\n";
+  }
+  const RunResult r = RunGyrosyn("synth --job '" + job.string() + "' --grid 3 --out '" +
+                                 (dir / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  json j;
+  std::ifstream(dir / "out" / "gains.json") >> j;
+  EXPECT_EQ(j["grid"].size(), 3u);       // flag wins
+  EXPECT_EQ(j["lyapunov"], "constant");  // job value kept
+  EXPECT_EQ(j["modes_per_plane"], 2);
+  fs::remove_all(dir);
+}
+
+TEST(SynthCliTest, VerifyRejectsCorruptFilesWithExitTwo) {
+  const fs::path dir = TempDir("verify_bad");
+  { std::ofstream(dir / "gains.json") << "{\"gamma\": 3}"; }
+  RunResult r = RunGyrosyn("verify --gains '" + (dir / "gains.json").string() + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("gains.json"));
+  r = RunGyrosyn("verify --gains '" + (dir / "missing.json").string() + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = RunGyrosyn("verify");
+  EXPECT_EQ(r.code, 2) << r.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace
