@@ -62,3 +62,5 @@ endif()
 if(GYROSYN_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+# ASan/UBSan build of the SDPA reader mutation test (ctest: sdpa_fuzz_asan).
+add_subdirectory(solvers/fuzz)
