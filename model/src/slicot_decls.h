@@ -1,7 +1,7 @@
-// Fortran prototypes of the SLICOT 5.0 routines used by gyrosyn (libslicot, gfortran ABI:
-// trailing underscore, every argument by reference, column-major arrays, LOGICAL = int, and one
-// hidden `size_t` length per CHARACTER argument appended at the end).
-// Internal to gyrosyn_model: never include from a public header.
+// Fortran prototypes of the SLICOT 5.0 (and LAPACK) routines used by gyrosyn (libslicot, gfortran
+// ABI: trailing underscore, every argument by reference, column-major arrays, LOGICAL = int, and
+// one hidden `size_t` length per CHARACTER argument appended at the end). Internal to
+// gyrosyn_model: never include from a public header.
 #pragma once
 
 #include <cstddef>
@@ -42,5 +42,11 @@ void ab09fd_(const char* dico, const char* jobcf, const char* fact, const char* 
              const double* tol2, int* iwork, double* dwork, const int* ldwork, int* iwarn,
              int* info, std::size_t dico_len, std::size_t jobcf_len, std::size_t fact_len,
              std::size_t jobmr_len, std::size_t equil_len, std::size_t ordsel_len);
+
+/// LAPACK: eigenvalues (and optionally eigenvectors) of a general real matrix, with balancing.
+void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda,
+            double* wr, double* wi, double* vl, const int* ldvl, double* vr, const int* ldvr,
+            double* work, const int* lwork, int* info, std::size_t jobvl_len,
+            std::size_t jobvr_len);
 
 }  // extern "C"

@@ -298,15 +298,34 @@ ReductionResult CoprimeBalancedTruncation(const StateSpace& sys, int order) {
 
 Eigen::VectorXcd Eigenvalues(const Eigen::MatrixXd& A) {
   assert(A.rows() == A.cols());
-  if (A.rows() == 0) return Eigen::VectorXcd();
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(A, /*computeEigenvectors=*/false);
-  Eigen::VectorXcd ev = solver.eigenvalues();
-  std::vector<std::complex<double>> v(ev.data(), ev.data() + ev.size());
+  const int n = static_cast<int>(A.rows());
+  if (n == 0) return Eigen::VectorXcd();
+  // LAPACK DGEEV balances (permutes and scales) first, which matters for FE models whose entries
+  // span many decades (angles vs displacements); Eigen's EigenSolver does not.
+  Eigen::MatrixXd a = A;
+  Eigen::VectorXd wr(n), wi(n);
+  double vdummy = 0.0, wquery = 0.0;
+  const int one = 1;
+  int info = 0, lwork = -1;
+  dgeev_("N", "N", &n, a.data(), &n, wr.data(), wi.data(), &vdummy, &one, &vdummy, &one, &wquery,
+         &lwork, &info, kOne, kOne);
+  lwork = std::max(4 * n, static_cast<int>(wquery));
+  std::vector<double> work(lwork);
+  dgeev_("N", "N", &n, a.data(), &n, wr.data(), wi.data(), &vdummy, &one, &vdummy, &one,
+         work.data(), &lwork, &info, kOne, kOne);
+  std::vector<std::complex<double>> v(n);
+  if (info != 0) {
+    // QR failed to converge (practically never): fall back to Eigen's unbalanced solver.
+    Eigen::EigenSolver<Eigen::MatrixXd> solver(A, /*computeEigenvectors=*/false);
+    for (int i = 0; i < n; ++i) v[i] = solver.eigenvalues()(i);
+  } else {
+    for (int i = 0; i < n; ++i) v[i] = {wr(i), wi(i)};
+  }
   std::sort(v.begin(), v.end(), [](const std::complex<double>& x, const std::complex<double>& y) {
     if (x.real() != y.real()) return x.real() > y.real();
     return x.imag() > y.imag();
   });
-  return Eigen::Map<Eigen::VectorXcd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  return Eigen::Map<Eigen::VectorXcd>(v.data(), n);
 }
 
 double MaxRealPart(const Eigen::MatrixXd& A) {

@@ -1,0 +1,170 @@
+// Per-plane balanced and coprime-factor balanced truncation with the gyro channel kept (SPEC §4).
+//
+// Each plane (no gyro terms) is reduced as one LTI system with inputs [u, w̃, d] and outputs
+// [y, z̃, yv]. The gyro channel is factored through Jp = L Lᵀ (L: 2n×k, k = rank Jp):
+//   w̃ enters as Bw L √pmax, z̃ = √pmax Lᵀ Cz x,
+// so that p·Bw Jp Cz = (p / pmax)·(Bw L √pmax)(√pmax Lᵀ Cz) and the reconnection
+//   A1 = [[0, B̃w,h C̃z,v], [−B̃w,v C̃z,h, 0]] / pmax
+// is exact for the reduced planes whatever the truncation (every input/output of the plane goes
+// through the same projection).
+//
+// Channel weights decide what the truncation keeps. u and y are normalised by the SPEC §5
+// reference values (i_ref = 0.5 A, y_ref = 1e-4 m); the gyro channel, whose loop gain at pmax is 1
+// in the units above, is weighted by kGyroWeight on each side; d (unbalance force) and yv (sensor
+// velocity) are carried with a negligible weight: projected, not influencing the truncation.
+// Measured on the MBC500 stand-in (band error of the left horizontal current → sensor response
+// over 10–2000 rad/s, r = 3, p = 0 / 628 / 1571 rad/s): gyro weight 1 → 14 % (the stiff conical
+// mode, strongly coupled gyroscopically, displaces the rigid-body mirror poles); 0.1 → 0.7 / 0.7 /
+// 1.3 %; 0.03 → 0.65 / 0.69 / 1.2 %; 0.01 → same. Weighting yv like y (v_ref = 0.1 m/s) lets the
+// high modes' velocities dominate (13.5 %), hence passive.
+//
+// `coprime`: left coprime factorisation with inner denominator, G = R⁻¹Q, and Balance & Truncate
+// of [Q R] (SLICOT AB09FD). It is not scale invariant: the plane is scaled so that the Hankel norm
+// of its stable part equals 1, the Hankel norm of the inner factor. (For much smaller scalings the
+// method degenerates to the stable/unstable split of `balanced`; for much larger ones R is
+// truncated and the unstable poles are lost.)
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "gyrosyn/model/reduction.h"
+#include "gyrosyn/model/state_space.h"
+#include "reduction_internal.h"
+
+namespace gyrosyn::model::internal {
+namespace {
+
+constexpr double kCurrentRef = 0.5;        // A    (SPEC §5 i_ref)
+constexpr double kDisplacementRef = 1e-4;  // m   (SPEC §5 y_ref)
+constexpr double kGyroWeight = 0.03;       // on w̃ and on z̃ (see the file comment)
+constexpr double kPassiveWeight = 1e-6;    // weight of projected-only channels (d, yv)
+// Large planes are first truncated modally to PreModes(r) modes (exact for the default rotor,
+// whose planes have 6 modes), so the dense O(n³) balanced truncation stays cheap on fine meshes.
+int PreModes(int dofs, int r) { return std::min(dofs, std::max(10 * r, 40)); }
+
+// Jp = L Lᵀ with L (2n×k) of full column rank k.
+Eigen::MatrixXd GyroFactor(const RotorModel& rotor) {
+  const Eigen::MatrixXd Jp(rotor.Jp);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (Jp + Jp.transpose()));
+  const Eigen::VectorXd d = eig.eigenvalues();
+  const double dmax = d.size() ? d.cwiseAbs().maxCoeff() : 0.0;
+  int k = 0;
+  for (int i = 0; i < d.size(); ++i)
+    if (d(i) > 1e-12 * dmax) ++k;
+  Eigen::MatrixXd L(Jp.rows(), k);
+  int col = 0;
+  for (int i = 0; i < d.size(); ++i) {
+    if (d(i) > 1e-12 * dmax) L.col(col++) = eig.eigenvectors().col(i) * std::sqrt(d(i));
+  }
+  return L;
+}
+
+struct ReducedPlane {
+  Eigen::MatrixXd A, Bu, Bw, Bd, Cy, Cz, Cyv;  // Bw, Cz in the factored gyro units (w̃, z̃)
+};
+
+int CountUnstable(const Eigen::MatrixXd& A) {
+  const Eigen::VectorXcd ev = Eigenvalues(A);
+  int count = 0;
+  for (int i = 0; i < ev.size(); ++i)
+    if (ev(i).real() >= 0.0) ++count;
+  return count;
+}
+
+ReducedPlane ReducePlane(const RotorModel& rotor, int plane, bool coprime, int r,
+                         const Eigen::MatrixXd& Lw) {
+  const int dofs = rotor.dofs_per_plane;
+  const PlaneModel full = ModalPlane(rotor, plane, PreModes(dofs, r));
+  const int nb = rotor.num_bearings(), ns = rotor.num_sensors(), k = static_cast<int>(Lw.cols());
+  const bool unbalance = rotor.unbalance_dof >= 0;
+  const int nd = unbalance ? 1 : 0;
+  const int n = static_cast<int>(full.A.rows());
+  const char* plane_name = plane == 0 ? "horizontal" : "vertical";
+
+  const int unstable = CountUnstable(full.A);
+  if (2 * r < unstable) {
+    throw std::invalid_argument(rotor.spec.source + ": modes_per_plane = " + std::to_string(r) +
+                                ": the " + plane_name + " plane has " + std::to_string(unstable) +
+                                " unstable poles, which balanced truncation keeps whole: need "
+                                "2r >= " +
+                                std::to_string(unstable));
+  }
+
+  StateSpace sys;
+  sys.A = full.A;
+  sys.B = Eigen::MatrixXd::Zero(n, nb + k + nd);
+  sys.B.leftCols(nb) = full.Bu * kCurrentRef;
+  sys.B.middleCols(nb, k) = full.Bw * Lw * kGyroWeight;
+  if (unbalance) sys.B.col(nb + k) = full.Bw.col(rotor.unbalance_dof) * kPassiveWeight;
+  sys.C = Eigen::MatrixXd::Zero(ns + k + ns, n);
+  sys.C.topRows(ns) = full.Cy / kDisplacementRef;
+  sys.C.middleRows(ns, k) = Lw.transpose() * full.Cz * kGyroWeight;
+  sys.C.bottomRows(ns) = full.Cyv * kPassiveWeight;
+  sys.D = Eigen::MatrixXd::Zero(sys.C.rows(), sys.B.cols());
+
+  ReductionResult res = BalancedTruncation(sys, 2 * r);
+  if (coprime && res.ok) {
+    // Scale G so that the Hankel norm of its stable part (from AB09MD) is 1.
+    const double scale = res.hsv.size() > 0 && res.hsv(0) > 0.0 ? 1.0 / res.hsv(0) : 1.0;
+    sys.B *= scale;
+    res = CoprimeBalancedTruncation(sys, 2 * r);
+    res.reduced.B /= scale;
+  }
+  if (!res.ok) {
+    throw std::runtime_error(rotor.spec.source + ": " + plane_name +
+                             " plane reduction failed: " + res.message);
+  }
+  const StateSpace& red = res.reduced;
+  ReducedPlane out;
+  out.A = red.A;
+  out.Bu = red.B.leftCols(nb) / kCurrentRef;
+  out.Bw = red.B.middleCols(nb, k) / kGyroWeight;
+  out.Bd = unbalance ? Eigen::MatrixXd(red.B.col(nb + k) / kPassiveWeight)
+                     : Eigen::MatrixXd::Zero(2 * r, 1);
+  out.Cy = red.C.topRows(ns) * kDisplacementRef;
+  out.Cz = red.C.middleRows(ns, k) / kGyroWeight;
+  out.Cyv = red.C.bottomRows(ns) / kPassiveWeight;
+  return out;
+}
+
+}  // namespace
+
+LpvPlant ReduceBalancedPlanes(const RotorModel& rotor, bool coprime, int r) {
+  CheckModesPerPlane(rotor, r);
+  const double pmax = rotor.spec.max_speed > 0.0 ? rotor.spec.max_speed : 1.0;
+  const Eigen::MatrixXd Lw = GyroFactor(rotor) * std::sqrt(pmax);
+  const ReducedPlane h = ReducePlane(rotor, 0, coprime, r, Lw);
+  const ReducedPlane v = ReducePlane(rotor, 1, coprime, r, Lw);
+  const int np = 2 * r, nx = 4 * r;
+  const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
+
+  LpvPlant plant;
+  plant.A0 = Eigen::MatrixXd::Zero(nx, nx);
+  plant.A0.topLeftCorner(np, np) = h.A;
+  plant.A0.bottomRightCorner(np, np) = v.A;
+  // Horizontal plane receives +p Jp q̇_v, vertical −p Jp q̇_h (SPEC §2.2).
+  plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
+  plant.A1.topRightCorner(np, np) = h.Bw * v.Cz / pmax;
+  plant.A1.bottomLeftCorner(np, np) = -v.Bw * h.Cz / pmax;
+  plant.B = Eigen::MatrixXd::Zero(nx, 2 * nb);
+  plant.B.topLeftCorner(np, nb) = h.Bu;
+  plant.B.bottomRightCorner(np, nb) = v.Bu;
+  plant.C = Eigen::MatrixXd::Zero(2 * ns, nx);
+  plant.C.topLeftCorner(ns, np) = h.Cy;
+  plant.C.bottomRightCorner(ns, np) = v.Cy;
+  plant.Cv = Eigen::MatrixXd::Zero(2 * ns, nx);
+  plant.Cv.topLeftCorner(ns, np) = h.Cyv;
+  plant.Cv.bottomRightCorner(ns, np) = v.Cyv;
+  plant.Bd = Eigen::MatrixXd::Zero(nx, 2);
+  plant.Bd.col(0).head(np) = h.Bd.col(0);
+  plant.Bd.col(1).tail(np) = v.Bd.col(0);
+  plant.pmax = rotor.spec.max_speed;
+  plant.ki = rotor.bearings.ki;
+  plant.modes_per_plane = r;
+  plant.method = coprime ? "coprime" : "balanced";
+  plant.state_scale = Eigen::VectorXd::Ones(nx);
+  return plant;
+}
+
+}  // namespace gyrosyn::model::internal

@@ -1,0 +1,33 @@
+// Internal pieces shared by the reduction sources (not a public header).
+#pragma once
+
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "gyrosyn/model/lpv_plant.h"
+#include "gyrosyn/model/reduction.h"
+#include "gyrosyn/model/rotor.h"
+
+namespace gyrosyn::model::internal {
+
+/// Mass-normalised modes of one plane, K φ = ω² M φ with K = Kh or Kv (AMB stiffness included),
+/// the `count` smallest ω² (ascending), Φᵀ M Φ = I, each column sign-fixed so that its first
+/// component of (nearly) largest magnitude is positive.
+struct PlaneModes {
+  Eigen::VectorXd omega2;  ///< (count) ω², ascending; < 0 for AMB-unstable modes
+  Eigen::MatrixXd phi;     ///< (2n×count)
+};
+PlaneModes ComputePlaneModes(const RotorModel& rotor, int plane, int count);
+
+/// Φᵀ C Φ for the rotor damping C = (M Φd) diag(c) (M Φd)ᵀ, without forming C.
+Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd& phi);
+
+/// Throws std::invalid_argument unless 1 ≤ r ≤ 2n.
+void CheckModesPerPlane(const RotorModel& rotor, int modes_per_plane);
+
+/// Per-plane balanced (`coprime` false: AB09MD, unstable part kept) or coprime-factor balanced
+/// (AB09FD) truncation to order 2r per plane, gyro channel kept, exact gyro reconnection.
+LpvPlant ReduceBalancedPlanes(const RotorModel& rotor, bool coprime, int modes_per_plane);
+
+}  // namespace gyrosyn::model::internal
