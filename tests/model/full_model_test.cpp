@@ -217,18 +217,19 @@ TEST(FullModelTest, ForwardBackwardSplitGrowsWithSpeed) {
   auto split_near = [&](double p, double omega) {
     std::vector<double> f;
     for (auto s : Poles(plant.A(p)))
-      if (s.imag() > 1.0 && std::abs(s.imag() - omega) < 0.5 * omega) f.push_back(s.imag());
+      if (s.imag() > 1.0 && std::abs(s.imag() - omega) < 0.45 * omega) f.push_back(s.imag());
     std::sort(f.begin(), f.end());
     EXPECT_GE(f.size(), 2u);
     return f.size() >= 2 ? f.back() - f.front() : 0.0;
   };
   double previous = -1.0;
+  // The second flexible mode (free–free 2306 rad/s) tilts the disk: strong gyroscopic split.
   for (double p : {0.0, 400.0, 800.0, 1200.0, 1571.0}) {
-    const double split = split_near(p, 1042.0);
+    const double split = split_near(p, 2306.0);
     EXPECT_GT(split, previous) << "p = " << p;
     previous = split;
   }
-  EXPECT_GT(previous, 10.0);
+  EXPECT_GT(previous, 500.0);
 }
 
 }  // namespace
