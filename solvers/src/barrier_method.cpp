@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "barrier_internal.h"
 #include "gyrosyn/solvers/barrier.h"
 
 namespace gyrosyn::solvers {
@@ -50,8 +51,8 @@ class PathFollower {
 
   // Follows the central path of t·cᵀx + φ from the strictly feasible *x.
   PathResult Run(LmiBarrier& barrier, const Eigen::VectorXd& c, Eigen::VectorXd* x,
-                 const std::string& phase,
-                 const std::function<bool(const Eigen::VectorXd&)>& stop) {
+                 const std::string& phase, const std::function<bool(const Eigen::VectorXd&)>& stop,
+                 const std::function<bool(const Eigen::VectorXd&)>& stop_inside = nullptr) {
     PathResult out;
     const double nu = barrier.barrier_parameter();
     const double eps = options_.tolerance;
@@ -61,6 +62,7 @@ class PathFollower {
     double t_centred = 0.0;  // t of the last successful centring, and its centre
     Eigen::VectorXd x_centred;
     bool last = false;
+    int failures = 0;  // centrings that failed (each followed by a shorter step in t)
     while (true) {
       if (options_.cancel && options_.cancel->load()) {
         out.status = PathResult::Status::kCancelled;
@@ -75,6 +77,10 @@ class PathFollower {
       }
       const int budget = options_.max_iterations - *iterations_used_;
       if (budget <= 0) {
+        if (t_centred > 0.0) {
+          *x = x_centred;
+          out.t = t_centred;
+        }
         out.status = PathResult::Status::kLimit;
         out.message = "iteration limit reached";
         return out;
@@ -85,7 +91,7 @@ class PathFollower {
           barrier, c, t, last ? settings_.final_decrement : settings_.centering_decrement,
           std::min(budget, t_centred > 0.0 ? settings_.max_newton_per_centering
                                            : 4 * settings_.max_newton_per_centering),
-          x, stop);
+          x, stop_inside);
       *iterations_used_ += centred.iterations;
       out.iterations += centred.iterations;
       out.backend_status = centred.backend_status;
@@ -118,7 +124,7 @@ class PathFollower {
         case CenteringResult::Status::kFailed:
           // Step back to the last centre and take a shorter step in t; give up (keeping the
           // last centre, a usable if inaccurate point) when the step becomes negligible.
-          if (t_centred > 0.0 && t / t_centred > 1.05) {
+          if (t_centred > 0.0 && t / t_centred > 1.05 && ++failures <= 3) {
             *x = x_centred;
             mu = std::max(std::sqrt(t / t_centred), 1.02);
             t = t_centred * mu;
@@ -143,6 +149,12 @@ class PathFollower {
       }
       t_centred = t;
       x_centred = *x;
+      // Phase I stops at a centred point with s < 0: well inside the feasible set, so the
+      // first centring of phase II is cheap (stopping at the first s < 0 is not).
+      if (stop && stop(*x)) {
+        out.status = PathResult::Status::kStopped;
+        return out;
+      }
       if (last && nu / t <= eps * std::max(1.0, std::abs(c.dot(*x)))) {
         out.status = PathResult::Status::kConverged;
         return out;
@@ -226,10 +238,10 @@ void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, Sd
 
   bool corrected = false;
   g.noalias() += t * c;
-  Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(H);
-  if (ldlt.info() == Eigen::Success) {
-    const Eigen::VectorXd d = -ldlt.solve(g);
-    if (d.allFinite()) {
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt;
+  Eigen::VectorXd d;
+  if (internal::SolveEquilibrated(&H, -g, &d, &llt)) {
+    {
       corrected = true;
       for (int j = 0; j < nb && corrected; ++j) {
         const Eigen::MatrixXd linear = barrier.BlockValue(j, d) - offset[j];
@@ -316,8 +328,12 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     SdpOptions phase1_options = options;
     phase1_options.tolerance = settings.infeasibility_tolerance;
     PathFollower phase1(centering, phase1_options, settings, start, &iterations);
-    const PathResult p1 =
-        phase1.Run(shifted, c1, &y, "phase1", [m](const Eigen::VectorXd& z) { return z(m) < 0.0; });
+    // Stop at a centred point with s < 0, or inside a centring once s < −margin (phase I can
+    // be unbounded below; either way the point is well inside the feasible set).
+    const double margin = 0.1 * (1.0 + std::abs(y(m)));
+    const PathResult p1 = phase1.Run(
+        shifted, c1, &y, "phase1", [m](const Eigen::VectorXd& z) { return z(m) < 0.0; },
+        [m, margin](const Eigen::VectorXd& z) { return z(m) < -margin; });
     if (p1.status == PathResult::Status::kCancelled) {
       return finish(SdpStatus::kCancelled, p1.message, p1.backend_status);
     }
@@ -361,6 +377,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
       return finish(SdpStatus::kOptimal, "", p2.backend_status);
     case PathResult::Status::kCancelled:
       return finish(SdpStatus::kCancelled, p2.message, p2.backend_status);
+    case PathResult::Status::kLimit:
     case PathResult::Status::kFailed: {
       // Failure late on the path (gap already small) is reduced accuracy, not an error.
       const double rel_gap = result.duality_gap / std::max(1.0, std::abs(result.objective));

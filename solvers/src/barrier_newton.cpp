@@ -2,6 +2,7 @@
 #include <cmath>
 #include <limits>
 
+#include "barrier_internal.h"
 #include "gyrosyn/solvers/barrier.h"
 
 namespace gyrosyn::solvers {
@@ -82,30 +83,7 @@ class NewtonCentering final : public CenteringSolver {
   }
 
  private:
-  // d = −H⁻¹ g from H's lower triangle, Jacobi-equilibrated (D H D with D = diag(H)^−½, which
-  // matters on badly scaled problems); regularises when H is numerically singular.
-  bool SolveNewtonSystem(int m) {
-    scale_.resize(m);
-    for (int i = 0; i < m; ++i) {
-      const double h = H_(i, i);
-      scale_(i) = h > 0.0 && std::isfinite(h) ? 1.0 / std::sqrt(h) : 1.0;
-    }
-    for (int c = 0; c < m; ++c) {
-      H_.col(c).tail(m - c).array() *= scale_.tail(m - c).array() * scale_(c);
-    }
-    llt_.compute(H_);
-    double shift = 0.0;
-    while (llt_.info() != Eigen::Success) {
-      shift = shift == 0.0 ? 1e-14 : shift * 100.0;
-      if (shift > 1e-4) return false;
-      H_.diagonal().array() += shift;  // cumulative, fine for a regularisation
-      llt_.compute(H_);
-    }
-    d_ = -g_.cwiseProduct(scale_);
-    llt_.solveInPlace(d_);
-    d_.array() *= scale_.array();
-    return d_.allFinite();
-  }
+  bool SolveNewtonSystem(int /*m*/) { return internal::SolveEquilibrated(&H_, -g_, &d_, &llt_); }
 
   Eigen::VectorXd scale_;
   Eigen::VectorXd g_, d_, trial_;

@@ -289,13 +289,23 @@ bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double 
         b.M.noalias() = b.sparse_f[k] * b.S;  // F_k S
         b.G.noalias() = b.S * b.M;
       }
-      const int row_var = b.vars[k];
-      double* hcol = hessian->data();
+      // H(vars[k], vars[i]) += Σ_{(a,b)∈F_i} weight·G[a,b] for i ≤ k (lower triangle).
+      double* __restrict hrow = hessian->data() + b.vars[k];
       const Eigen::Index ld = hessian->rows();
+      const int* __restrict start = b.start.data();
+      const int* __restrict idx = b.idx.data();
+      const double* __restrict weight = b.weight.data();
+      const int* __restrict vars = b.vars.data();
       for (int i = 0; i <= k; ++i) {
-        double acc = 0.0;
-        for (int t = b.start[i]; t < b.start[i + 1]; ++t) acc += b.weight[t] * g[b.idx[t]];
-        hcol[row_var + ld * b.vars[i]] += acc;
+        double acc0 = 0.0, acc1 = 0.0;
+        int t = start[i];
+        const int end = start[i + 1];
+        for (; t + 1 < end; t += 2) {
+          acc0 += weight[t] * g[idx[t]];
+          acc1 += weight[t + 1] * g[idx[t + 1]];
+        }
+        if (t < end) acc0 += weight[t] * g[idx[t]];
+        hrow[ld * vars[i]] += acc0 + acc1;
       }
     }
   }

@@ -167,9 +167,16 @@ bool CenteringTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ip
     if (stopped_) return false;
     // The current iterate is the last point whose gradient was evaluated (the cache).
     if (!cache_valid_) return true;
-    llt_.compute(hessian_);
-    if (llt_.info() != Eigen::Success) return true;
-    decrement_ = std::sqrt(std::abs(gradient_.dot(llt_.solve(gradient_))));
+    // Equilibrated (D H D, D = diag(H)^−½) LDLT: H is badly scaled late on the path.
+    const int n = barrier_->num_vars();
+    scale_ = hessian_.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    scaled_ = hessian_.triangularView<Eigen::Lower>();
+    scaled_ = scale_.asDiagonal() * scaled_ * scale_.asDiagonal();
+    ldlt_.compute(scaled_);
+    if (ldlt_.info() != Eigen::Success) return true;
+    const Eigen::VectorXd sg = gradient_.cwiseProduct(scale_);
+    decrement_ = std::sqrt(std::abs(sg.dot(ldlt_.solve(sg))));
+    (void)n;
     if (decrement_ <= decrement_tolerance_) {
       centered_ = true;
       solution_ = cached_x_;

@@ -78,7 +78,9 @@ class CenteringTnlp final : public Ipopt::TNLP {
   bool centered_ = false, stopped_ = false;
   double decrement_ = 0.0;
   std::string error_;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
+  Eigen::VectorXd scale_;
+  Eigen::MatrixXd scaled_;
+  Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt_;
 };
 
 }  // namespace gyrosyn::solvers::internal

@@ -166,7 +166,7 @@ struct BarrierSettings {
   double max_mu = 200.0;             ///< adaptive growth never exceeds this
   double min_mu = 2.0;               ///< ... nor goes below this
   double centering_decrement = 0.5;  ///< λ threshold of intermediate centrings
-  double final_decrement = 0.05;     ///< λ threshold of the last centring
+  double final_decrement = 0.5;      ///< λ threshold of the last centring
   double phase1_box = 1e5;  ///< phase I box radius, relative to 1 + ‖x0‖∞ (0 = no box)
   int max_newton_per_centering = 50;
   double infeasibility_tolerance = 1e-8;  ///< phase I: optimal s > tol·scale ⇒ infeasible
