@@ -1,0 +1,386 @@
+// Structured LMI problems and their fast log-det barrier (see structured_lmi.h, SPEC §10).
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Sparse>
+
+#include "gyrosyn/solvers/structured_lmi.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+// Flat index of (i, j), i ≤ j, in a symmetric variable's upper triangle (column by column).
+inline int SymIndex(int i, int j) { return j * (j + 1) / 2 + i; }
+
+// Maps the gradient of a scalar function w.r.t. the full matrix V (G_ij = ∂f/∂V_ij, all entries
+// independent) to the flat unknowns of variable `var`: sym off-diagonal unknowns drive both
+// V_ij and V_ji, so they collect G_ij + G_ji.
+void AddFlatGradient(const MatrixVariable& var, const Eigen::MatrixXd& G, Eigen::VectorXd* out) {
+  double* g = out->data() + var.offset;
+  if (var.symmetric) {
+    for (int j = 0; j < var.cols; ++j) {
+      for (int i = 0; i < j; ++i) g[SymIndex(i, j)] += G(i, j) + G(j, i);
+      g[SymIndex(j, j)] += G(j, j);
+    }
+  } else {
+    for (int j = 0; j < var.cols; ++j) {
+      for (int i = 0; i < var.rows; ++i) g[i + var.rows * j] += G(i, j);
+    }
+  }
+}
+
+// Newton kernel of a term pair (t, u) in flat coordinates (s_t × s_u, column-major into K):
+//   K[(ij), (kl)] = Σ_σ 2 (M1t(i,l)·M2(j,k) + N1t(i,k)·N2(j,l))
+// summed over the symmetrisations σ of (i,j) (if t is symmetric) and (k,l) (if u is), with
+// M1t = (R_uᵀ S P_t)ᵀ (a_t×b_u), M2 = R_tᵀ S P_u (b_t×a_u), N1t = (P_uᵀ S P_t)ᵀ (a_t×a_u),
+// N2 = R_tᵀ S R_u (b_t×b_u). This is tr(S dF_t(E_ij) S dF_u(E_kl)) (structured_lmi.h).
+template <bool SymT, bool SymU>
+void Kernel(int at, int bt, int au, int bu, const double* M1t, const double* M2, const double* N1t,
+            const double* N2, double* K, int ldk) {
+  auto g = [&](int i, int j, int k, int l) {
+    return M1t[i + at * l] * M2[j + bt * k] + N1t[i + at * k] * N2[j + bt * l];
+  };
+  int col = 0;
+  for (int l = 0; l < bu; ++l) {
+    const int kmax = SymU ? l + 1 : au;
+    for (int k = 0; k < kmax; ++k, ++col) {
+      double* out = K + static_cast<std::ptrdiff_t>(ldk) * col;
+      int row = 0;
+      for (int j = 0; j < bt; ++j) {
+        const int imax = SymT ? j + 1 : at;
+        for (int i = 0; i < imax; ++i, ++row) {
+          double s = g(i, j, k, l);
+          if (SymT && i != j) s += g(j, i, k, l);
+          if (SymU && k != l) {
+            s += g(i, j, l, k);
+            if (SymT && i != j) s += g(j, i, l, k);
+          }
+          out[row] = 2.0 * s;
+        }
+      }
+    }
+  }
+}
+
+void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, const Eigen::MatrixXd& M1t,
+                   const Eigen::MatrixXd& M2, const Eigen::MatrixXd& N1t, const Eigen::MatrixXd& N2,
+                   Eigen::MatrixXd* K) {
+  K->resize(vt.size(), vu.size());
+  const int at = vt.rows, bt = vt.cols, au = vu.rows, bu = vu.cols;
+  const int ld = static_cast<int>(K->rows());
+  if (vt.symmetric && vu.symmetric) {
+    Kernel<true, true>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(), ld);
+  } else if (vt.symmetric) {
+    Kernel<true, false>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
+                        ld);
+  } else if (vu.symmetric) {
+    Kernel<false, true>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
+                        ld);
+  } else {
+    Kernel<false, false>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
+                         ld);
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// StructuredLmiProblem
+
+int StructuredLmiProblem::AddVariable(const std::string& name, int rows, int cols, bool symmetric) {
+  if (rows <= 0 || cols <= 0 || (symmetric && rows != cols)) {
+    throw std::invalid_argument("StructuredLmiProblem::AddVariable '" + name + "': bad shape " +
+                                std::to_string(rows) + "x" + std::to_string(cols) +
+                                (symmetric ? " (symmetric needs a square shape)" : ""));
+  }
+  MatrixVariable var;
+  var.name = name;
+  var.rows = rows;
+  var.cols = cols;
+  var.symmetric = symmetric;
+  var.offset = num_unknowns_;
+  num_unknowns_ += var.size();
+  variables_.push_back(var);
+  c_.conservativeResize(num_unknowns_);
+  c_.tail(var.size()).setZero();
+  return static_cast<int>(variables_.size()) - 1;
+}
+
+int StructuredLmiProblem::AddBlock(const Eigen::MatrixXd& constant) {
+  if (constant.rows() != constant.cols() || constant.rows() == 0) {
+    throw std::invalid_argument(
+        "StructuredLmiProblem::AddBlock: constant term must be square, got " +
+        std::to_string(constant.rows()) + "x" + std::to_string(constant.cols()));
+  }
+  StructuredBlock block;
+  block.constant = 0.5 * (constant + constant.transpose());
+  blocks_.push_back(std::move(block));
+  return static_cast<int>(blocks_.size()) - 1;
+}
+
+void StructuredLmiProblem::AddTerm(int block, const Eigen::MatrixXd& P, const Eigen::MatrixXd& R,
+                                   const std::vector<std::pair<int, double>>& vars) {
+  const std::string where = "StructuredLmiProblem::AddTerm (block " + std::to_string(block) + ")";
+  if (block < 0 || block >= static_cast<int>(blocks_.size())) {
+    throw std::invalid_argument(where + ": no such block");
+  }
+  if (vars.empty()) throw std::invalid_argument(where + ": a term needs a variable");
+  const int dim = blocks_[block].dim();
+  for (const auto& [v, coefficient] : vars) {
+    if (v < 0 || v >= static_cast<int>(variables_.size())) {
+      throw std::invalid_argument(where + ": no variable " + std::to_string(v));
+    }
+    const MatrixVariable& var = variables_[v];
+    const MatrixVariable& first = variables_[vars.front().first];
+    if (var.rows != first.rows || var.cols != first.cols || var.symmetric != first.symmetric) {
+      throw std::invalid_argument(where + ": variables '" + first.name + "' and '" + var.name +
+                                  "' differ in shape");
+    }
+    if (!std::isfinite(coefficient))
+      throw std::invalid_argument(where + ": coefficient not finite");
+  }
+  const MatrixVariable& var = variables_[vars.front().first];
+  if (P.rows() != dim || P.cols() != var.rows || R.rows() != dim || R.cols() != var.cols) {
+    throw std::invalid_argument(where + ": expected P " + std::to_string(dim) + "x" +
+                                std::to_string(var.rows) + " and R " + std::to_string(dim) + "x" +
+                                std::to_string(var.cols) + ", got P " + std::to_string(P.rows()) +
+                                "x" + std::to_string(P.cols()) + " and R " +
+                                std::to_string(R.rows()) + "x" + std::to_string(R.cols()));
+  }
+  blocks_[block].terms.push_back(StructuredTerm{vars, P, R});
+}
+
+void StructuredLmiProblem::AddObjective(int var, const Eigen::MatrixXd& W) {
+  const MatrixVariable& v = variables_.at(var);
+  if (W.rows() != v.rows || W.cols() != v.cols) {
+    throw std::invalid_argument("StructuredLmiProblem::AddObjective: weight of '" + v.name +
+                                "' must be " + std::to_string(v.rows) + "x" +
+                                std::to_string(v.cols));
+  }
+  Eigen::VectorXd flat = Eigen::VectorXd::Zero(num_unknowns_);
+  AddFlatGradient(v, W, &flat);
+  c_ += flat;
+}
+
+Eigen::MatrixXd StructuredLmiProblem::Value(int var,
+                                            const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const MatrixVariable& v = variables_.at(var);
+  Eigen::MatrixXd value(v.rows, v.cols);
+  const double* p = x.data() + v.offset;
+  if (v.symmetric) {
+    for (int j = 0; j < v.cols; ++j) {
+      for (int i = 0; i <= j; ++i) value(i, j) = value(j, i) = p[SymIndex(i, j)];
+    }
+  } else {
+    for (int j = 0; j < v.cols; ++j) {
+      for (int i = 0; i < v.rows; ++i) value(i, j) = p[i + v.rows * j];
+    }
+  }
+  return value;
+}
+
+void StructuredLmiProblem::SetValue(int var, const Eigen::MatrixXd& value,
+                                    Eigen::VectorXd* x) const {
+  const MatrixVariable& v = variables_.at(var);
+  if (value.rows() != v.rows || value.cols() != v.cols) {
+    throw std::invalid_argument("StructuredLmiProblem::SetValue: '" + v.name + "' must be " +
+                                std::to_string(v.rows) + "x" + std::to_string(v.cols));
+  }
+  if (x->size() != num_unknowns_) x->conservativeResize(num_unknowns_);
+  double* p = x->data() + v.offset;
+  if (v.symmetric) {
+    for (int j = 0; j < v.cols; ++j) {
+      for (int i = 0; i <= j; ++i) p[SymIndex(i, j)] = value(i, j);
+    }
+  } else {
+    for (int j = 0; j < v.cols; ++j) {
+      for (int i = 0; i < v.rows; ++i) p[i + v.rows * j] = value(i, j);
+    }
+  }
+}
+
+Eigen::MatrixXd StructuredLmiProblem::BlockValue(int j,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const StructuredBlock& block = blocks_.at(j);
+  Eigen::MatrixXd F = block.constant;
+  for (const StructuredTerm& term : block.terms) {
+    Eigen::MatrixXd U = Eigen::MatrixXd::Zero(term.P.cols(), term.R.cols());
+    for (const auto& [v, coefficient] : term.vars) U += coefficient * Value(v, x);
+    const Eigen::MatrixXd Q = term.P * U * term.R.transpose();
+    F += Q + Q.transpose();
+  }
+  return F;
+}
+
+SdpProblem StructuredLmiProblem::ToSdp(const std::string& name) const {
+  SdpProblem sdp;
+  sdp.name = name;
+  sdp.c = c_;
+  sdp.blocks.reserve(blocks_.size());
+  for (const StructuredBlock& block : blocks_) {
+    SdpBlock out;
+    out.dim = block.dim();
+    out.diagonal = false;
+    out.F0 = (-block.constant).sparseView(0.0, 0.0);
+    // Which variables enter this block, with all terms they appear in.
+    std::vector<std::vector<std::pair<const StructuredTerm*, double>>> uses(variables_.size());
+    for (const StructuredTerm& term : block.terms) {
+      for (const auto& [v, coefficient] : term.vars) uses[v].push_back({&term, coefficient});
+    }
+    Eigen::MatrixXd F(out.dim, out.dim);
+    for (size_t v = 0; v < variables_.size(); ++v) {
+      if (uses[v].empty()) continue;
+      const MatrixVariable& var = variables_[v];
+      // Basis matrix of each unknown, in flat order: E_ij (+ E_ji when symmetric, i ≠ j).
+      std::vector<std::pair<int, int>> basis;
+      for (int j = 0; j < var.cols; ++j) {
+        const int imax = var.symmetric ? j + 1 : var.rows;
+        for (int i = 0; i < imax; ++i) basis.push_back({i, j});
+      }
+      for (int local = 0; local < var.size(); ++local) {
+        const auto [i, j] = basis[local];
+        F.setZero();
+        for (const auto& [term, coefficient] : uses[v]) {
+          // He(P E_ij Rᵀ) = P_:i R_:jᵀ + R_:j P_:iᵀ.
+          Eigen::MatrixXd Q = coefficient * term->P.col(i) * term->R.col(j).transpose();
+          if (var.symmetric && i != j) {
+            Q += coefficient * term->P.col(j) * term->R.col(i).transpose();
+          }
+          F += Q + Q.transpose();
+        }
+        if ((F.array() != 0.0).any()) {
+          out.vars.push_back(var.offset + local);
+          out.F.push_back(F.sparseView(0.0, 0.0));
+        }
+      }
+    }
+    sdp.blocks.push_back(std::move(out));
+  }
+  return sdp;
+}
+
+// ---------------------------------------------------------------------------------------------
+// StructuredLmiBarrier
+
+StructuredLmiBarrier::StructuredLmiBarrier(StructuredLmiProblem problem)
+    : problem_(std::move(problem)), inverses_(problem_.blocks().size()) {}
+
+Eigen::MatrixXd StructuredLmiBarrier::BlockValue(int j,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  return problem_.BlockValue(j, x);
+}
+
+bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                    double* value, Eigen::VectorXd* gradient,
+                                    Eigen::MatrixXd* hessian) {
+  const std::vector<MatrixVariable>& vars = problem_.variables();
+  const int m = problem_.num_vars();
+  std::vector<Eigen::MatrixXd> V(vars.size());
+  for (size_t v = 0; v < vars.size(); ++v) V[v] = problem_.Value(static_cast<int>(v), x);
+
+  // Gradient w.r.t. the full matrices (entries independent), mapped to flat at the end.
+  std::vector<Eigen::MatrixXd> G;
+  if (gradient) {
+    G.resize(vars.size());
+    for (size_t v = 0; v < vars.size(); ++v) G[v].setZero(vars[v].rows, vars[v].cols);
+  }
+  // A accumulates Σ over ordered term pairs t < u plus half of t = u; H = A + Aᵀ.
+  if (hessian) accumulator_.setZero(m, m);
+
+  double phi = 0.0;
+  std::vector<Eigen::MatrixXd> SP, SR;
+  Eigen::MatrixXd M1t, M2, N1t, N2, K;
+  for (size_t b = 0; b < problem_.blocks().size(); ++b) {
+    const StructuredBlock& block = problem_.blocks()[b];
+    const int dim = block.dim();
+    Eigen::MatrixXd F = block.constant;
+    F.diagonal().array() += shift;
+    for (const StructuredTerm& term : block.terms) {
+      Eigen::MatrixXd U = Eigen::MatrixXd::Zero(term.P.cols(), term.R.cols());
+      for (const auto& [v, coefficient] : term.vars) U += coefficient * V[v];
+      const Eigen::MatrixXd Q = term.P * U * term.R.transpose();
+      F += Q + Q.transpose();
+    }
+    if (!F.allFinite()) return false;
+    Eigen::LLT<Eigen::MatrixXd> llt(F);
+    if (llt.info() != Eigen::Success) return false;
+    const auto L = llt.matrixLLT().diagonal();
+    for (int i = 0; i < dim; ++i) {
+      if (!(L(i) > 0.0)) return false;
+      phi -= 2.0 * std::log(L(i));
+    }
+    Eigen::MatrixXd& S = inverses_[b];
+    S = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
+    S = 0.5 * (S + S.transpose()).eval();
+    if (!gradient && !hessian) continue;
+
+    const size_t nt = block.terms.size();
+    SP.resize(nt);
+    SR.resize(nt);
+    for (size_t t = 0; t < nt; ++t) {
+      SP[t].noalias() = S * block.terms[t].P;
+      SR[t].noalias() = S * block.terms[t].R;
+    }
+    if (gradient) {
+      for (size_t t = 0; t < nt; ++t) {
+        const StructuredTerm& term = block.terms[t];
+        const Eigen::MatrixXd Gt = -2.0 * term.P.transpose() * SR[t];
+        for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
+      }
+    }
+    if (hessian) {
+      for (size_t t = 0; t < nt; ++t) {
+        const StructuredTerm& tt = block.terms[t];
+        const MatrixVariable& vt = vars[tt.vars.front().first];
+        for (size_t u = t; u < nt; ++u) {
+          const StructuredTerm& tu = block.terms[u];
+          const MatrixVariable& vu = vars[tu.vars.front().first];
+          M1t.noalias() = SP[t].transpose() * tu.R;  // (R_uᵀ S P_t)ᵀ
+          M2.noalias() = tt.R.transpose() * SP[u];   // R_tᵀ S P_u
+          N1t.noalias() = SP[t].transpose() * tu.P;  // (P_uᵀ S P_t)ᵀ
+          N2.noalias() = tt.R.transpose() * SR[u];   // R_tᵀ S R_u
+          ComputeKernel(vt, vu, M1t, M2, N1t, N2, &K);
+          const double weight = (t == u) ? 0.5 : 1.0;
+          for (const auto& [v, cv] : tt.vars) {
+            for (const auto& [w, cw] : tu.vars) {
+              accumulator_.block(vars[v].offset, vars[w].offset, K.rows(), K.cols()) +=
+                  (weight * cv * cw) * K;
+            }
+          }
+        }
+      }
+    }
+  }
+  if (value) *value = phi;
+  if (gradient) {
+    gradient->setZero(m);
+    for (size_t v = 0; v < vars.size(); ++v) AddFlatGradient(vars[v], G[v], gradient);
+  }
+  if (hessian) {
+    hessian->resize(m, m);
+    hessian->noalias() = accumulator_ + accumulator_.transpose();
+  }
+  return true;
+}
+
+void StructuredLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W,
+                                   Eigen::VectorXd* out) const {
+  const std::vector<MatrixVariable>& vars = problem_.variables();
+  std::vector<Eigen::MatrixXd> G(vars.size());
+  for (size_t v = 0; v < vars.size(); ++v) G[v].setZero(vars[v].rows, vars[v].cols);
+  for (size_t b = 0; b < problem_.blocks().size(); ++b) {
+    for (const StructuredTerm& term : problem_.blocks()[b].terms) {
+      // tr(W He(P U Rᵀ)) = 2 tr(Rᵀ W P U) for symmetric W: ∂/∂U = 2 Pᵀ W R.
+      const Eigen::MatrixXd Gt = 2.0 * term.P.transpose() * W[b] * term.R;
+      for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
+    }
+  }
+  out->setZero(problem_.num_vars());
+  for (size_t v = 0; v < vars.size(); ++v) AddFlatGradient(vars[v], G[v], out);
+}
+
+}  // namespace gyrosyn::solvers
