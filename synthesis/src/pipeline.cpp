@@ -1,0 +1,146 @@
+#include "gyrosyn/synthesis/pipeline.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "gyrosyn/model/reduction.h"
+#include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/synthesis/lq.h"
+#include "gyrosyn/synthesis/output.h"
+
+namespace gyrosyn::synthesis {
+namespace {
+
+std::string Fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+}  // namespace
+
+std::string SynthesisJobOutcome::Summary() const {
+  std::ostringstream out;
+  if (!ok) {
+    out << "  failed: " << message << "\n";
+    return out.str();
+  }
+  const auto& s = synthesis.solver;
+  out << "  γ = " << Fmt("%.10g", table.gamma) << ", pointwise-LQR lower bound "
+      << Fmt("%.10g", table.gamma_lower_bound) << " (at p = " << bound.p_at_max << " rad/s), gap "
+      << Fmt("%.3f", 100.0 * RelativeGap(table.gamma, table.gamma_lower_bound)) << " %\n"
+      << "  solver " << s.backend << ": " << solvers::ToString(s.status) << ", "
+      << Fmt("%.3f", s.seconds) << " s, " << s.iterations << " iterations, gap "
+      << Fmt("%.3g", s.duality_gap) << "\n";
+  if (certify_message != "off") out << "  certify: " << certify_message << "\n";
+  out << verification.Report();
+  return out.str();
+}
+
+SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOptions& options) {
+  auto log = [&](const std::string& line) {
+    if (options.log) options.log(line);
+  };
+  SynthesisJobOutcome out;
+
+  // --- input (std::invalid_argument propagates) ---
+  out.rotor_spec = model::LoadRotorSpecOrDefault(job.rotor);
+  const model::RotorModel rotor = model::AssembleRotor(out.rotor_spec);
+  CheckModesPerPlane(job.modes_per_plane, rotor.dofs_per_plane,
+                     job.Origin("reduction.modes_per_plane"));
+  const SynthesisOptions opts = job.ToSynthesisOptions();
+  opts.Validate();
+  out.plant = model::ReduceRotor(rotor, job.method, job.modes_per_plane);
+  out.full = model::FullModel(rotor);
+  log("rotor " + out.rotor_spec.name + " (" + out.rotor_spec.source + "), " + out.plant.method +
+      " r = " + std::to_string(out.plant.modes_per_plane) + " (" +
+      std::to_string(out.plant.states()) + " states), grid " + std::to_string(opts.grid_points) +
+      ", rate " + Fmt("%g", opts.rate) + " rad/s², " + ToString(opts.lyapunov) + " Lyapunov, γ " +
+      ToString(opts.gamma_mode) + ", solver " + opts.solver);
+
+  if (!options.export_sdpa.empty()) {
+    const GainScheduledLmi lmi = BuildGainScheduledLmi(out.plant, opts);
+    WriteFileAtomic(options.export_sdpa, solvers::WriteSdpaString(lmi.sdp));
+    log("wrote " + options.export_sdpa + " (" + std::to_string(lmi.sdp.num_vars()) +
+        " variables, " + std::to_string(lmi.sdp.num_blocks()) + " blocks)");
+  }
+
+  // --- synthesis ---
+  SynthesisOptions used = opts;
+  if (job.certify) {
+    CertifiedSynthesis cert = SynthesiseCertified(out.plant, opts, options.certify_rounds);
+    out.synthesis = std::move(cert.result);
+    used = cert.options;
+    out.certify_message = cert.message;
+    log("certify: " + cert.message);
+  } else {
+    out.synthesis = SynthesiseGainScheduled(out.plant, opts);
+  }
+  const SynthesisResult& result = out.synthesis;
+  if (!result.ok) {
+    const auto& s = result.solver;
+    out.message = "solver " + s.backend + " status " + solvers::ToString(s.status) +
+                  (s.backend_status.empty() ? "" : " (" + s.backend_status + ")") + ": " +
+                  result.message;
+    return out;
+  }
+
+  const Eigen::MatrixXd bw = DisturbanceInput(out.plant, opts.gamma_mode);
+  out.bound = PointwiseLqrBound(out.plant, opts.weights, bw, result.speeds);
+  if (!out.bound.ok) {
+    out.message = "lower bound: " + out.bound.message;
+    return out;
+  }
+  const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds);
+  if (!observers.ok) {
+    out.message = "observer: " + observers.message;
+    return out;
+  }
+  const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights);
+  if (!lq.ok) {
+    out.message = "conventional LQ: " + lq.message;
+    return out;
+  }
+
+  GainTable& table = out.table;
+  table.speeds = result.speeds;
+  table.K = result.K;
+  table.L = observers.L;
+  table.grid = result.speeds;
+  table.gamma = result.gamma;
+  table.gamma_lower_bound = out.bound.gamma_lower_bound;
+  table.options = used;
+  table.plant = out.plant;
+  table.rotor_path = job.rotor.empty()
+                         ? std::string()
+                         : std::filesystem::absolute(job.rotor).lexically_normal().string();
+  table.rotor_name = out.rotor_spec.name;
+  table.solution = result.solution;
+  table.solver.name = result.solver.backend;
+  table.solver.status = solvers::ToString(result.solver.status);
+  table.solver.seconds = result.solver.seconds;
+  table.solver.iterations = result.solver.iterations;
+  table.solver.duality_gap = result.solver.duality_gap;
+  table.lq.p = lq.p;
+  table.lq.K = lq.K;
+  table.lq.L = lq.L;
+  if (options.output_grid > 0) {
+    std::string why;
+    if (!RefineOutputGrid(options.output_grid, &table, &why)) {
+      out.message = "output grid: " + why;
+      return out;
+    }
+  }
+
+  // --- verification (always) ---
+  out.verification = VerifyGainTable(table, &out.full);
+  table.verification = out.verification.Summary();
+  table.verification.certify = out.certify_message;
+  table.lq.full_max_real = out.verification.lq_full_max_real;
+  table.lq.full_stable = out.verification.lq_full_stable;
+  out.ok = true;
+  return out;
+}
+
+}  // namespace gyrosyn::synthesis
