@@ -62,13 +62,9 @@ LmiScan ScanLmis(const model::LpvPlant& plant, const SynthesisOptions& opts,
   for (size_t k = 0; k < speeds.size(); ++k) {
     const double p = speeds[k];
     const LmiCheck check = CheckLmis(plant, opts, solution, p);
-    const double theta = plant.pmax > 0.0 ? p / plant.pmax : 0.0;
-    const Eigen::MatrixXd x = solution.X0 + theta * solution.XP;
-    const double scale = std::max(1.0, x.norm());
-    const double threshold = -vopts.lmi_tolerance * scale;
+    const double threshold = -vopts.lmi_tolerance;
     scan.lmi1_min_eig.push_back(check.lmi1_min_eig);
     scan.lmi2_min_eig.push_back(check.lmi2_min_eig);
-    scan.threshold.push_back(threshold);
     const double worst = std::min(check.lmi1_min_eig, check.lmi2_min_eig);
     scan.min_eig = std::min(scan.min_eig, worst);
     // NaN (a broken solution) counts as a violation.

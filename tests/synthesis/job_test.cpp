@@ -244,7 +244,7 @@ TEST(JobTest, OverridesReplaceJobValuesAndAreValidated) {
   EXPECT_EQ(job.rotor, "/r/mbc500.toml");
   EXPECT_EQ(job.gamma_mode, GammaMode::kPaper);  // not overridden
   EXPECT_EQ(job.Origin("synthesis.grid_points"), "command line: --grid");
-  EXPECT_EQ(job.Origin("synthesis.gamma_mode"), "j.toml:15: key 'synthesis.gamma_mode'");
+  EXPECT_EQ(job.Origin("synthesis.gamma_mode"), "j.toml:17: key 'synthesis.gamma_mode'");
 
   auto error = [](JobOverrides bad) {
     JobSpec j;

@@ -25,8 +25,9 @@ namespace gyrosyn::synthesis {
 
 struct VerificationOptions {
   int density = 10;  ///< dense grid = (grid_points − 1)·density + 1 speeds
-  /// An LMI counts as violated where its minimum eigenvalue < −lmi_tolerance·max(1, ‖X(θ)‖).
-  double lmi_tolerance = 1e-7;
+  /// An LMI counts as violated where its minimum eigenvalue (CheckLmis, evaluated in the
+  /// synthesis' well-conditioned scaled coordinates) is below −lmi_tolerance.
+  double lmi_tolerance = 1e-8;
 };
 
 /// (grid_points − 1)·density + 1 equally spaced speeds in [0, pmax] (ends exact).
@@ -41,7 +42,6 @@ Eigen::MatrixXd ObserverClosedLoop(const model::LpvPlant& truth, double p,
 struct LmiScan {
   std::vector<double> speeds;
   std::vector<double> lmi1_min_eig, lmi2_min_eig;
-  std::vector<double> threshold;         ///< per speed: −lmi_tolerance·max(1, ‖X(θ)‖)
   double min_eig = 0.0;                  ///< min over speeds and both LMIs
   std::vector<double> violation_speeds;  ///< speeds with min eig below the threshold
   /// Local minima of the violating stretches: one representative speed per stretch.
