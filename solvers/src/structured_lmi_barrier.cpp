@@ -1,5 +1,7 @@
 // Structured LMI problems and their fast log-det barrier (see structured_lmi.h, SPEC §10).
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -38,51 +40,145 @@ void AddFlatGradient(const MatrixVariable& var, const Eigen::MatrixXd& G, Eigen:
 // summed over the symmetrisations σ of (i,j) (if t is symmetric) and (k,l) (if u is), with
 // M1t = (R_uᵀ S P_t)ᵀ (a_t×b_u), M2 = R_tᵀ S P_u (b_t×a_u), N1t = (P_uᵀ S P_t)ᵀ (a_t×a_u),
 // N2 = R_tᵀ S R_u (b_t×b_u). This is tr(S dF_t(E_ij) S dF_u(E_kl)) (structured_lmi.h).
-template <bool SymT, bool SymU>
-void Kernel(int at, int bt, int au, int bu, const double* M1t, const double* M2, const double* N1t,
-            const double* N2, double* K, int ldk) {
-  auto g = [&](int i, int j, int k, int l) {
-    return M1t[i + at * l] * M2[j + bt * k] + N1t[i + at * k] * N2[j + bt * l];
-  };
+//
+// Special cases: `kUpper` (t = u, K symmetric) fills only rows ≤ column; `kPropU` (u symmetric
+// with P_u = β R_u, e.g. rate and LMI2 terms) uses M2 = β N2, N1t = β M1t, so the two products
+// coincide under k ↔ l and K = 2β·c_kl·Σ_σ(ij) (M1t(i,l) N2(j,k) + M1t(i,k) N2(j,l)) with
+// c_kl = 2 (k ≠ l) or 1: half the work. The inner loops run over contiguous memory.
+struct KernelArgs {
+  int at, bt, au, bu;
+  const double *M1t, *M2, *N1t, *N2;
+  double beta;  // kPropU only
+  double* K;
+  int ldk;
+};
+
+template <bool SymT, bool SymU, bool kPropU, bool kUpper>
+void Kernel(const KernelArgs& a) {
+  const int at = a.at, bt = a.bt, au = a.au, bu = a.bu;
+  const double *M1t = a.M1t, *M2 = a.M2, *N1t = a.N1t, *N2 = a.N2;
   int col = 0;
   for (int l = 0; l < bu; ++l) {
     const int kmax = SymU ? l + 1 : au;
     for (int k = 0; k < kmax; ++k, ++col) {
-      double* out = K + static_cast<std::ptrdiff_t>(ldk) * col;
-      int row = 0;
+      double* out = a.K + static_cast<std::ptrdiff_t>(a.ldk) * col;
+      const double* m1l = M1t + at * l;                                         // M1t(·, l)
+      const double* m1k = M1t + at * k;                                         // M1t(·, k)
+      const double* n1k = N1t + at * k;                                         // N1t(·, k)
+      const double* n1l = N1t + at * l;                                         // N1t(·, l)
+      const double* m2k = M2 + bt * k;                                          // M2(·, k)
+      const double* m2l = M2 + bt * l;                                          // M2(·, l)
+      const double* n2l = N2 + bt * l;                                          // N2(·, l)
+      const double* n2k = N2 + bt * k;                                          // N2(·, k)
+      const double scale = kPropU ? 2.0 * a.beta * (k != l ? 2.0 : 1.0) : 2.0;  // K = scale · Σ
       for (int j = 0; j < bt; ++j) {
-        const int imax = SymT ? j + 1 : at;
-        for (int i = 0; i < imax; ++i, ++row) {
-          double s = g(i, j, k, l);
-          if (SymT && i != j) s += g(j, i, k, l);
-          if (SymU && k != l) {
-            s += g(i, j, l, k);
-            if (SymT && i != j) s += g(j, i, l, k);
+        const int row0 = SymT ? j * (j + 1) / 2 : at * j;
+        if (kUpper && row0 > col) break;
+        int count = SymT ? j + 1 : at;
+        if (kUpper) count = std::min(count, col - row0 + 1);
+        double* o = out + row0;
+        // Off-diagonal rows (i ≠ j when SymT) without branches, then i = j.
+        const int off = (SymT && count == j + 1) ? j : count;
+        if (kPropU) {
+          const double bk = n2k[j], bl = n2l[j];
+          if (SymT) {
+            const double al = m1l[j], ak = m1k[j];
+            for (int i = 0; i < off; ++i) {
+              o[i] = scale * (m1l[i] * bk + m1k[i] * bl + al * n2k[i] + ak * n2l[i]);
+            }
+          } else {
+            for (int i = 0; i < off; ++i) o[i] = scale * (m1l[i] * bk + m1k[i] * bl);
           }
-          out[row] = 2.0 * s;
+          if (off < count) o[j] = scale * (m1l[j] * bk + m1k[j] * bl);
+        } else if (SymU) {
+          const double m2kj = m2k[j], n2lj = n2l[j], m2lj = m2l[j], n2kj = n2k[j];
+          if (SymT) {
+            const double m1lj = m1l[j], n1kj = n1k[j], m1kj = m1k[j], n1lj = n1l[j];
+            for (int i = 0; i < off; ++i) {
+              o[i] = scale * (m1l[i] * m2kj + n1k[i] * n2lj + m1k[i] * m2lj + n1l[i] * n2kj +
+                              m1lj * m2k[i] + n1kj * n2l[i] + m1kj * m2l[i] + n1lj * n2k[i]);
+            }
+          } else {
+            for (int i = 0; i < off; ++i) {
+              o[i] = scale * (m1l[i] * m2kj + n1k[i] * n2lj + m1k[i] * m2lj + n1l[i] * n2kj);
+            }
+          }
+          if (off < count) {
+            o[j] = scale * (m1l[j] * m2kj + n1k[j] * n2lj + m1k[j] * m2lj + n1l[j] * n2kj);
+          }
+          if (k == l) {  // σ(k,l) has one element: the swapped products were counted twice
+            for (int i = 0; i < count; ++i) o[i] *= 0.5;
+          }
+        } else {
+          const double m2kj = m2k[j], n2lj = n2l[j];
+          if (SymT) {
+            const double m1lj = m1l[j], n1kj = n1k[j];
+            for (int i = 0; i < off; ++i) {
+              o[i] = scale * (m1l[i] * m2kj + n1k[i] * n2lj + m1lj * m2k[i] + n1kj * n2l[i]);
+            }
+          } else {
+            for (int i = 0; i < off; ++i) o[i] = scale * (m1l[i] * m2kj + n1k[i] * n2lj);
+          }
+          if (off < count) o[j] = scale * (m1l[j] * m2kj + n1k[j] * n2lj);
         }
       }
     }
   }
 }
 
-void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, const Eigen::MatrixXd& M1t,
-                   const Eigen::MatrixXd& M2, const Eigen::MatrixXd& N1t, const Eigen::MatrixXd& N2,
-                   Eigen::MatrixXd* K) {
-  K->resize(vt.size(), vu.size());
-  const int at = vt.rows, bt = vt.cols, au = vu.rows, bu = vu.cols;
-  const int ld = static_cast<int>(K->rows());
-  if (vt.symmetric && vu.symmetric) {
-    Kernel<true, true>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(), ld);
-  } else if (vt.symmetric) {
-    Kernel<true, false>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
-                        ld);
-  } else if (vu.symmetric) {
-    Kernel<false, true>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
-                        ld);
+template <bool kPropU, bool kUpper>
+void DispatchKernel(bool sym_t, bool sym_u, const KernelArgs& a) {
+  if (sym_t && sym_u) {
+    Kernel<true, true, kPropU, kUpper>(a);
+  } else if (sym_t) {
+    Kernel<true, false, false, kUpper>(a);
+  } else if (sym_u) {
+    Kernel<false, true, kPropU, kUpper>(a);
   } else {
-    Kernel<false, false>(at, bt, au, bu, M1t.data(), M2.data(), N1t.data(), N2.data(), K->data(),
-                         ld);
+    Kernel<false, false, false, kUpper>(a);
+  }
+}
+
+// β with P = β R exactly (up to rounding), or NaN.
+double ProportionalFactor(const Eigen::MatrixXd& P, const Eigen::MatrixXd& R) {
+  const double rr = R.squaredNorm();
+  if (!(rr > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  const double beta = (P.array() * R.array()).sum() / rr;
+  if ((P - beta * R).norm() <= 1e-14 * std::max(P.norm(), 1e-300)) return beta;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// Fills K (s_t × s_u) for the term pair; `same` means t = u (K symmetric).
+void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, bool same, double beta_u,
+                   const Eigen::MatrixXd& M1t, const Eigen::MatrixXd& M2,
+                   const Eigen::MatrixXd& N1t, const Eigen::MatrixXd& N2, Eigen::MatrixXd* K) {
+  K->resize(vt.size(), vu.size());
+  KernelArgs a{vt.rows,
+               vt.cols,
+               vu.rows,
+               vu.cols,
+               M1t.data(),
+               M2.data(),
+               N1t.data(),
+               N2.data(),
+               beta_u,
+               K->data(),
+               static_cast<int>(K->rows())};
+  const bool prop = vu.symmetric && std::isfinite(beta_u);
+  if (prop && same) {
+    DispatchKernel<true, true>(vt.symmetric, vu.symmetric, a);
+  } else if (prop) {
+    DispatchKernel<true, false>(vt.symmetric, vu.symmetric, a);
+  } else if (same) {
+    DispatchKernel<false, true>(vt.symmetric, vu.symmetric, a);
+  } else {
+    DispatchKernel<false, false>(vt.symmetric, vu.symmetric, a);
+  }
+  if (same) {  // mirror the upper triangle
+    const int m = static_cast<int>(K->rows());
+    for (int c = 0; c < m; ++c) {
+      for (int r = c + 1; r < m; ++r) (*K)(r, c) = (*K)(c, r);
+    }
   }
 }
 
@@ -151,7 +247,7 @@ void StructuredLmiProblem::AddTerm(int block, const Eigen::MatrixXd& P, const Ei
                                 "x" + std::to_string(P.cols()) + " and R " +
                                 std::to_string(R.rows()) + "x" + std::to_string(R.cols()));
   }
-  blocks_[block].terms.push_back(StructuredTerm{vars, P, R});
+  blocks_[block].terms.push_back(StructuredTerm{vars, P, R, ProportionalFactor(P, R)});
 }
 
 void StructuredLmiProblem::AddObjective(int var, const Eigen::MatrixXd& W) {
@@ -343,10 +439,14 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
           M2.noalias() = tt.R.transpose() * SP[u];   // R_tᵀ S P_u
           N1t.noalias() = SP[t].transpose() * tu.P;  // (P_uᵀ S P_t)ᵀ
           N2.noalias() = tt.R.transpose() * SR[u];   // R_tᵀ S R_u
-          ComputeKernel(vt, vu, M1t, M2, N1t, N2, &K);
-          const double weight = (t == u) ? 0.5 : 1.0;
-          for (const auto& [v, cv] : tt.vars) {
-            for (const auto& [w, cw] : tu.vars) {
+          ComputeKernel(vt, vu, t == u, tu.p_over_r, M1t, M2, N1t, N2, &K);
+          // H = A + Aᵀ: for t = u, A[v,v] += ½ c_v² K and A[v,w] += c_v c_w K once per pair
+          // v < w (K symmetric); for t < u, A[v,w] += c_v c_w K.
+          for (size_t iv = 0; iv < tt.vars.size(); ++iv) {
+            const auto [v, cv] = tt.vars[iv];
+            for (size_t iw = (t == u ? iv : 0); iw < tu.vars.size(); ++iw) {
+              const auto [w, cw] = tu.vars[iw];
+              const double weight = (t == u && iv == iw) ? 0.5 : 1.0;
               accumulator_.block(vars[v].offset, vars[w].offset, K.rows(), K.cols()) +=
                   (weight * cv * cw) * K;
             }

@@ -48,6 +48,9 @@ struct StructuredTerm {
   std::vector<std::pair<int, double>> vars;  ///< (variable index, coefficient)
   Eigen::MatrixXd P;                         ///< (dim×rows)
   Eigen::MatrixXd R;                         ///< (dim×cols)
+  /// β when P = β R (e.g. the rate term ½θ̇ E0 XP E0ᵀ), else NaN; set by AddTerm, used for a
+  /// cheaper Newton kernel.
+  double p_over_r = 0.0;
 };
 
 /// F(V) = constant + Σ_t He(P_t U_t R_tᵀ) ⪰ 0. (In SDPA terms F_0 = −constant.)
