@@ -3,6 +3,7 @@
 #include "gyrosyn/synthesis/lq.h"
 
 #include <cmath>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -176,13 +177,15 @@ TEST(LqTest, ConventionalControllerStabilisesTheReducedPlantAtItsDesignSpeed) {
 }
 
 // γ is an upper bound over all admissible speed trajectories, frozen ones included (SPEC §5).
-class LowerBoundVsGammaTest : public ::testing::TestWithParam<LyapunovStructure> {};
+class LowerBoundVsGammaTest
+    : public ::testing::TestWithParam<std::tuple<LyapunovStructure, GammaMode>> {};
 
 TEST_P(LowerBoundVsGammaTest, GammaIsAtLeastTheLowerBound) {
   const model::LpvPlant& plant = DefaultPlant();
   SynthesisOptions opts;
   opts.grid_points = 3;
-  opts.lyapunov = GetParam();
+  opts.lyapunov = std::get<0>(GetParam());
+  opts.gamma_mode = std::get<1>(GetParam());
   const SynthesisResult result = SynthesiseGainScheduled(plant, opts);
   ASSERT_TRUE(result.ok) << result.message;
   const LqrLowerBound bound = PointwiseLqrBound(
@@ -193,9 +196,11 @@ TEST_P(LowerBoundVsGammaTest, GammaIsAtLeastTheLowerBound) {
   EXPECT_GE(RelativeGap(result.gamma, bound.gamma_lower_bound), -1e-6);
 }
 
-INSTANTIATE_TEST_SUITE_P(Structures, LowerBoundVsGammaTest,
-                         ::testing::Values(LyapunovStructure::kAffine,
-                                           LyapunovStructure::kConstant));
+INSTANTIATE_TEST_SUITE_P(
+    Structures, LowerBoundVsGammaTest,
+    ::testing::Values(std::make_tuple(LyapunovStructure::kAffine, GammaMode::kPhysical),
+                      std::make_tuple(LyapunovStructure::kConstant, GammaMode::kPhysical),
+                      std::make_tuple(LyapunovStructure::kAffine, GammaMode::kPaper)));
 
 }  // namespace
 }  // namespace gyrosyn::synthesis

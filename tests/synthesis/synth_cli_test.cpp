@@ -193,6 +193,30 @@ TEST(SynthCliTest, FlagsOverrideTheJobFile) {
   fs::remove_all(dir);
 }
 
+// --certify refines where the dense check fails and says how it ended; --output-grid writes the
+// table on a finer grid while `grid` keeps the synthesis speeds.
+TEST(SynthCliTest, CertifyAndOutputGridAreReported) {
+  const fs::path dir = TempDir("certify");
+  const RunResult r =
+      RunGyrosyn("synth" + kSmall + " --certify --certify-rounds 2 --output-grid 7 --out '" +
+                 dir.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("certify: "));
+  json j;
+  std::ifstream(dir / "gains.json") >> j;
+  const std::string certify = j["verification"]["certify"];
+  const bool lmi_ok = j["verification"]["lmi_ok"];
+  if (lmi_ok) {
+    EXPECT_THAT(certify, HasSubstr("certified"));
+  } else {
+    EXPECT_THAT(certify, HasSubstr("limit reached"));
+  }
+  EXPECT_EQ(j["schedule"].size(), 7u);
+  EXPECT_GE(j["grid"].size(), 3u);
+  EXPECT_EQ(j["synthesis"]["extra_speeds"].size() + 3, j["grid"].size());
+  fs::remove_all(dir);
+}
+
 TEST(SynthCliTest, VerifyRejectsCorruptFilesWithExitTwo) {
   const fs::path dir = TempDir("verify_bad");
   { std::ofstream(dir / "gains.json") << "{\"gamma\": 3}"; }
