@@ -115,6 +115,7 @@ TEST(Simulation, FrozenSpeedConvergesToFrequencyDomainAmplitude) {
       o.acceleration = 0.0;
       o.duration = std::clamp(25.0 / decay, 0.3, 6.0);
       o.output_samples = 500;
+      o.samples_per_revolution = 64;  // sampled peak within 0.12 % of the true one
       const RunUpResult r = SimulateRunUp(DefaultFullModel(), DefaultUnbalance(), c, o);
       ASSERT_FALSE(r.diverged);
       // Envelope over the last 5 % of the run (many revolutions).

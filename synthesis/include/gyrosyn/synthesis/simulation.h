@@ -80,8 +80,8 @@ struct RunUpOptions {
   double p1 = -1.0;                 ///< rad/s, final speed; < 0 means the full model's pmax
   double acceleration = 26.1;       ///< α, rad/s²; > 0 ramps p0 → p1; 0 holds p0 for `duration`
   double duration = 0.0;            ///< s, simulated time when acceleration == 0
-  double speed_step = 1.0;          ///< Δp (rad/s) per re-discretisation; when α == 0 one segment
-  int samples_per_revolution = 64;  ///< sub-steps per revolution at the segment speed
+  double speed_step = 2.0;          ///< Δp (rad/s) per re-discretisation; when α == 0 one segment
+  int samples_per_revolution = 32;  ///< sub-steps per revolution at the segment speed
   double max_step = 1e-3;           ///< s, upper bound on a sub-step (low speeds)
   double current_limit = 0.0;       ///< A, |u_i| ≤ limit; 0 = no limit
   double divergence_bound = 1.0;    ///< m, any sensor |y_i| beyond this → diverged
