@@ -247,7 +247,25 @@ void StructuredLmiProblem::AddTerm(int block, const Eigen::MatrixXd& P, const Ei
                                 "x" + std::to_string(P.cols()) + " and R " +
                                 std::to_string(R.rows()) + "x" + std::to_string(R.cols()));
   }
-  blocks_[block].terms.push_back(StructuredTerm{vars, P, R, ProportionalFactor(P, R)});
+  StructuredTerm term{vars, P, R, ProportionalFactor(P, R), {}};
+  // R = a selection of identity columns (one 1 per column, zeros elsewhere)?
+  std::vector<int> rows;
+  for (int c = 0; c < R.cols(); ++c) {
+    int row = -1, nonzeros = 0;
+    for (int r = 0; r < R.rows(); ++r) {
+      if (R(r, c) != 0.0) {
+        ++nonzeros;
+        row = r;
+      }
+    }
+    if (nonzeros != 1 || R(row, c) != 1.0) {
+      rows.clear();
+      break;
+    }
+    rows.push_back(row);
+  }
+  term.r_rows = rows;
+  blocks_[block].terms.push_back(std::move(term));
 }
 
 void StructuredLmiProblem::AddObjective(int var, const Eigen::MatrixXd& W) {
@@ -363,7 +381,21 @@ SdpProblem StructuredLmiProblem::ToSdp(const std::string& name) const {
 // StructuredLmiBarrier
 
 StructuredLmiBarrier::StructuredLmiBarrier(StructuredLmiProblem problem)
-    : problem_(std::move(problem)), inverses_(problem_.blocks().size()) {}
+    : problem_(std::move(problem)),
+      factors_(problem_.blocks().size()),
+      inverses_(problem_.blocks().size()),
+      inverse_ready_(problem_.blocks().size(), 0) {}
+
+const Eigen::MatrixXd& StructuredLmiBarrier::inverse(int j) const {
+  if (!inverse_ready_[j]) {
+    const int dim = problem_.blocks()[j].dim();
+    Eigen::MatrixXd& S = inverses_[j];
+    S = factors_[j].solve(Eigen::MatrixXd::Identity(dim, dim));
+    S = 0.5 * (S + S.transpose()).eval();
+    inverse_ready_[j] = 1;
+  }
+  return inverses_[j];
+}
 
 Eigen::MatrixXd StructuredLmiBarrier::BlockValue(int j,
                                                  const Eigen::Ref<const Eigen::VectorXd>& x) const {
@@ -398,8 +430,16 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
     for (const StructuredTerm& term : block.terms) {
       Eigen::MatrixXd U = Eigen::MatrixXd::Zero(term.P.cols(), term.R.cols());
       for (const auto& [v, coefficient] : term.vars) U += coefficient * V[v];
-      const Eigen::MatrixXd Q = term.P * U * term.R.transpose();
-      F += Q + Q.transpose();
+      const Eigen::MatrixXd PU = term.P * U;
+      if (!term.r_rows.empty()) {  // R selects rows: He(PU Rᵀ) adds PU to columns and rows
+        for (size_t c = 0; c < term.r_rows.size(); ++c) {
+          F.col(term.r_rows[c]) += PU.col(c);
+          F.row(term.r_rows[c]) += PU.col(c).transpose();
+        }
+      } else {
+        const Eigen::MatrixXd Q = PU * term.R.transpose();
+        F += Q + Q.transpose();
+      }
     }
     if (!F.allFinite()) return false;
     Eigen::LLT<Eigen::MatrixXd> llt(F);
@@ -409,22 +449,35 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
       if (!(L(i) > 0.0)) return false;
       phi -= 2.0 * std::log(L(i));
     }
-    Eigen::MatrixXd& S = inverses_[b];
-    S = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
-    S = 0.5 * (S + S.transpose()).eval();
-    if (!gradient && !hessian) continue;
+    factors_[b] = llt;
+    inverse_ready_[b] = 0;
+    if (!gradient && !hessian) continue;  // S_j is formed on demand by inverse(j)
+    const Eigen::MatrixXd& S = inverse(static_cast<int>(b));
 
     const size_t nt = block.terms.size();
     SP.resize(nt);
     SR.resize(nt);
     for (size_t t = 0; t < nt; ++t) {
-      SP[t].noalias() = S * block.terms[t].P;
-      SR[t].noalias() = S * block.terms[t].R;
+      const StructuredTerm& term = block.terms[t];
+      if (term.r_rows.empty()) {
+        SR[t].noalias() = S * term.R;
+      } else {
+        SR[t] = S(Eigen::all, term.r_rows);
+      }
+      if (std::isfinite(term.p_over_r)) {
+        SP[t] = term.p_over_r * SR[t];
+      } else {
+        SP[t].noalias() = S * term.P;
+      }
     }
     if (gradient) {
       for (size_t t = 0; t < nt; ++t) {
         const StructuredTerm& term = block.terms[t];
-        const Eigen::MatrixXd Gt = -2.0 * term.P.transpose() * SR[t];
+        // Pᵀ S R = (S P)ᵀ R.
+        const Eigen::MatrixXd Gt =
+            term.r_rows.empty()
+                ? Eigen::MatrixXd(-2.0 * term.P.transpose() * SR[t])
+                : Eigen::MatrixXd(-2.0 * SP[t](term.r_rows, Eigen::all).transpose());
         for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
       }
     }
@@ -435,10 +488,22 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
         for (size_t u = t; u < nt; ++u) {
           const StructuredTerm& tu = block.terms[u];
           const MatrixVariable& vu = vars[tu.vars.front().first];
-          M1t.noalias() = SP[t].transpose() * tu.R;  // (R_uᵀ S P_t)ᵀ
-          M2.noalias() = tt.R.transpose() * SP[u];   // R_tᵀ S P_u
-          N1t.noalias() = SP[t].transpose() * tu.P;  // (P_uᵀ S P_t)ᵀ
-          N2.noalias() = tt.R.transpose() * SR[u];   // R_tᵀ S R_u
+          // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
+          // selections R are row gathers.
+          if (tu.r_rows.empty()) {
+            M1t.noalias() = SP[t].transpose() * tu.R;
+          } else {
+            M1t = SP[t](tu.r_rows, Eigen::all).transpose();
+          }
+          if (tt.r_rows.empty()) {
+            M2.noalias() = tt.R.transpose() * SP[u];
+            N2.noalias() = tt.R.transpose() * SR[u];
+          } else {
+            M2 = SP[u](tt.r_rows, Eigen::all);
+            N2 = SR[u](tt.r_rows, Eigen::all);
+          }
+          const bool prop_u = tu.vars.size() > 0 && vu.symmetric && std::isfinite(tu.p_over_r);
+          if (!prop_u) N1t.noalias() = SP[t].transpose() * tu.P;
           ComputeKernel(vt, vu, t == u, tu.p_over_r, M1t, M2, N1t, N2, &K);
           // H = A + Aᵀ: for t = u, A[v,v] += ½ c_v² K and A[v,w] += c_v c_w K once per pair
           // v < w (K symmetric); for t < u, A[v,w] += c_v c_w K.

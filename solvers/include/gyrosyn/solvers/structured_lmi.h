@@ -26,6 +26,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
 #include "gyrosyn/solvers/barrier.h"
@@ -51,6 +52,8 @@ struct StructuredTerm {
   /// β when P = β R (e.g. the rate term ½θ̇ E0 XP E0ᵀ), else NaN; set by AddTerm, used for a
   /// cheaper Newton kernel.
   double p_over_r = 0.0;
+  /// When R is a selection of identity columns (R = [e_r0, e_r1, …]): those rows; else empty.
+  std::vector<int> r_rows;
 };
 
 /// F(V) = constant + Σ_t He(P_t U_t R_tᵀ) ⪰ 0. (In SDPA terms F_0 = −constant.)
@@ -114,13 +117,15 @@ class StructuredLmiBarrier final : public LmiBarrier {
   bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
                 Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override;
   using LmiBarrier::Evaluate;
-  const Eigen::MatrixXd& inverse(int j) const override { return inverses_[j]; }
+  const Eigen::MatrixXd& inverse(int j) const override;
   void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
 
  private:
   StructuredLmiProblem problem_;
-  std::vector<Eigen::MatrixXd> inverses_;  // S_j of the last successful Evaluate
-  Eigen::MatrixXd accumulator_;            // Hessian workspace (m × m)
+  std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // Cholesky of F_j + sI, last Evaluate
+  mutable std::vector<Eigen::MatrixXd> inverses_;     // S_j, formed on demand
+  mutable std::vector<char> inverse_ready_;
+  Eigen::MatrixXd accumulator_;  // Hessian workspace (m × m)
 };
 
 }  // namespace gyrosyn::solvers
