@@ -53,6 +53,46 @@ Matrix4 ConsistentRotary(double density, double L) {
   return density / (30.0 * L) * m;
 }
 
+// Timoshenko beam element (Nelson 1980; Friedman & Kosmatka 1993) with shear parameter
+// Φ = 12 EI / (κ G A L²): stiffness, consistent translational mass (density mu = ρA) and
+// consistent rotary matrix (density ρI, or ρIp for the gyroscopic matrix). Φ = 0 gives the
+// Euler–Bernoulli matrices above.
+Matrix4 TimoshenkoStiffness(double EI, double L, double phi) {
+  Matrix4 k;
+  k << 12, 6 * L, -12, 6 * L,                               //
+      6 * L, (4 + phi) * L * L, -6 * L, (2 - phi) * L * L,  //
+      -12, -6 * L, 12, -6 * L,                              //
+      6 * L, (2 - phi) * L * L, -6 * L, (4 + phi) * L * L;
+  return EI / ((1 + phi) * L * L * L) * k;
+}
+
+Matrix4 TimoshenkoMass(double mu, double L, double phi) {
+  const double f2 = phi * phi;
+  const double a = 13.0 / 35 + 7 * phi / 10 + f2 / 3,
+               b = (11.0 / 210 + 11 * phi / 120 + f2 / 24) * L;
+  const double c = 9.0 / 70 + 3 * phi / 10 + f2 / 6, d = (13.0 / 420 + 3 * phi / 40 + f2 / 24) * L;
+  const double e = (1.0 / 105 + phi / 60 + f2 / 120) * L * L;
+  const double f = (1.0 / 140 + phi / 60 + f2 / 120) * L * L;
+  Matrix4 m;
+  m << a, b, c, -d,  //
+      b, e, d, -f,   //
+      c, d, a, -b,   //
+      -d, -f, -b, e;
+  return mu * L / ((1 + phi) * (1 + phi)) * m;
+}
+
+Matrix4 TimoshenkoRotary(double density, double L, double phi) {
+  const double a = 6.0 / 5, b = (1.0 / 10 - phi / 2) * L;
+  const double e = (2.0 / 15 + phi / 6 + phi * phi / 3) * L * L;
+  const double f = (-1.0 / 30 - phi / 6 + phi * phi / 6) * L * L;
+  Matrix4 m;
+  m << a, b, -a, b,   //
+      b, e, -b, f,    //
+      -a, -b, a, -b,  //
+      b, f, -b, e;
+  return density / ((1 + phi) * (1 + phi) * L) * m;
+}
+
 void AddBlock(Triplets& t, int node, const Matrix4& block) {
   const int base = 2 * node;
   for (int i = 0; i < 4; ++i)
@@ -138,9 +178,19 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
     const double d = s.diameter;
     const double area = M_PI * d * d / 4.0, I = M_PI * std::pow(d, 4) / 64.0;
     const double L = s.length / s.elements;
-    const Matrix4 ke = BeamStiffness(E * I, L);
-    const Matrix4 me = ConsistentMass(rho * area, L) + ConsistentRotary(rho * I, L);
-    const Matrix4 je = ConsistentRotary(2.0 * rho * I, L);
+    Matrix4 ke = BeamStiffness(E * I, L);
+    Matrix4 me = ConsistentMass(rho * area, L) + ConsistentRotary(rho * I, L);
+    Matrix4 je = ConsistentRotary(2.0 * rho * I, L);
+    if (s.theory == "timoshenko") {
+      // Shear modulus G (default E / 2.6, i.e. ν = 0.3); Cowper's κ for a solid circle.
+      const double G = spec.shear_modulus > 0.0 ? spec.shear_modulus : E / 2.6;
+      const double nu = E / (2.0 * G) - 1.0;
+      const double kappa = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu);
+      const double phi = 12.0 * E * I / (kappa * G * area * L * L);
+      ke = TimoshenkoStiffness(E * I, L, phi);
+      me = TimoshenkoMass(rho * area, L, phi) + TimoshenkoRotary(rho * I, L, phi);
+      je = TimoshenkoRotary(2.0 * rho * I, L, phi);
+    }
     for (int e = 0; e < s.elements; ++e, ++node) {
       AddBlock(tk, node, ke);
       AddBlock(tm, node, me);

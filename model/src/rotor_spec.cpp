@@ -82,7 +82,13 @@ void CheckIndexList(const RotorSpec& spec, const std::string& key, const std::ve
 void ValidateRotorSpec(const RotorSpec& spec) {
   CheckPositive(spec, "material.youngs_modulus", spec.youngs_modulus);
   CheckPositive(spec, "material.density", spec.density);
-  if (spec.shear_modulus != 0.0) CheckPositive(spec, "material.shear_modulus", spec.shear_modulus);
+  if (spec.shear_modulus != 0.0) {
+    CheckPositive(spec, "material.shear_modulus", spec.shear_modulus);
+    if (spec.shear_modulus <= spec.youngs_modulus / 3.0) {
+      Fail(spec, "material.shear_modulus",
+           "must exceed youngs_modulus / 3 (Poisson ratio E/(2G) - 1 below 0.5)");
+    }
+  }
   if (spec.elements.empty() && spec.shaft_segments.empty()) {
     Fail(spec, "element", "the rotor needs at least one [[element]] or [[shaft_segment]]");
   }
@@ -99,9 +105,8 @@ void ValidateRotorSpec(const RotorSpec& spec) {
     CheckPositive(spec, key + ".length", s.length);
     CheckPositive(spec, key + ".diameter", s.diameter);
     if (s.elements < 1) Fail(spec, key + ".elements", "must be an integer >= 1");
-    if (s.theory != "euler-bernoulli") {
-      Fail(spec, key + ".theory",
-           "must be \"euler-bernoulli\" (\"timoshenko\" is not implemented yet)");
+    if (s.theory != "euler-bernoulli" && s.theory != "timoshenko") {
+      Fail(spec, key + ".theory", "must be \"euler-bernoulli\" or \"timoshenko\"");
     }
   }
   const int n = NodeCount(spec);
@@ -170,6 +175,10 @@ class RotorFileReader {
     spec.youngs_modulus = Positive(material, "material", "youngs_modulus", true);
     spec.density = Positive(material, "material", "density", true);
     spec.shear_modulus = Positive(material, "material", "shear_modulus", false);
+    if (spec.shear_modulus != 0.0 && spec.shear_modulus <= spec.youngs_modulus / 3.0) {
+      Fail(*material.get("shear_modulus"), "material.shear_modulus",
+           "must exceed youngs_modulus / 3 (Poisson ratio E/(2G) - 1 below 0.5)");
+    }
 
     const toml::array* elements = OptionalArrayOfTables(root, "element");
     if (elements) {
@@ -202,9 +211,8 @@ class RotorFileReader {
         if (const toml::node* th = t.get("theory")) {
           if (!th->is_string()) Fail(*th, key + ".theory", "expected a string");
           s.theory = **th->as_string();
-          if (s.theory != "euler-bernoulli") {
-            Fail(*th, key + ".theory",
-                 "must be \"euler-bernoulli\" (\"timoshenko\" is not implemented yet)");
+          if (s.theory != "euler-bernoulli" && s.theory != "timoshenko") {
+            Fail(*th, key + ".theory", "must be \"euler-bernoulli\" or \"timoshenko\"");
           }
         }
         spec.shaft_segments.push_back(s);

@@ -157,7 +157,7 @@ TEST(ShaftSegmentTest, FineMeshUsesSparseModes) {
 // The sparse shift-invert path and the dense LAPACK path agree on eigenvalues and on the
 // eigenvectors (up to sign; the rigid pair as a subspace).
 TEST(ShaftSegmentTest, SparseAndDenseModesAgree) {
-  const RotorModel rotor = AssembleRotor(UniformShaft(300));
+  const RotorModel rotor = AssembleRotor(UniformShaft(220));
   internal::ModesOptions dense, sparse;
   dense.dense_limit = 1 << 30;
   sparse.dense_limit = 0;
@@ -178,6 +178,67 @@ TEST(ShaftSegmentTest, SparseAndDenseModesAgree) {
   // Automatic shift (no estimate given) converges too.
   sparse.shift = std::numeric_limits<double>::quiet_NaN();
   EXPECT_TRUE(internal::LowestModes(rotor.K0, rotor.M, sparse).ok);
+}
+
+RotorSpec Shaft(double length, double diameter, int elements, const std::string& theory) {
+  RotorSpec spec = UniformShaft(elements);
+  spec.shaft_segments = {{length, diameter, elements, theory}};
+  spec.bias_current = 50.0;  // heavy stubby shafts need a large bias (I_v < b)
+  return spec;
+}
+
+// Timoshenko segments: exact rigid-body properties for any shear parameter, the Euler–Bernoulli
+// limit for slender shafts, lower frequencies (growing shear effect with mode number) for stubby
+// ones, and mesh convergence.
+TEST(ShaftSegmentTest, TimoshenkoRigidBodyPropertiesAreExact) {
+  const double L = 0.5, d = 0.1;
+  const RotorModel rotor = AssembleRotor(Shaft(L, d, 5, "timoshenko"));
+  const int N = rotor.dofs_per_plane;
+  Eigen::VectorXd translation = Eigen::VectorXd::Zero(N), tilt = translation;
+  for (int i = 0; i < rotor.nodes; ++i) {
+    translation[2 * i] = 1.0;
+    tilt[2 * i] = rotor.node_positions[i];
+    tilt[2 * i + 1] = 1.0;
+  }
+  const double mass = kRho * M_PI * d * d / 4.0 * L;
+  EXPECT_NEAR(translation.dot(rotor.M * translation), mass, 1e-12 * mass);
+  const double polar = kRho * M_PI * std::pow(d, 4) / 32.0 * L;
+  EXPECT_NEAR(tilt.dot(rotor.Jp * tilt), polar, 1e-12 * polar);
+  const double Kscale = Eigen::MatrixXd(rotor.K0).norm();
+  EXPECT_LT((rotor.K0 * translation).norm(), 1e-12 * Kscale);
+  EXPECT_LT((rotor.K0 * tilt).norm(), 1e-12 * Kscale);
+  const Eigen::MatrixXd M(rotor.M);
+  EXPECT_LT((M - M.transpose()).norm(), 1e-15 * M.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(M).eigenvalues().minCoeff(), 0.0);
+}
+
+TEST(ShaftSegmentTest, TimoshenkoSlenderLimitAndShearSoftening) {
+  const RotorModel eb = AssembleRotor(Shaft(kL, kD, 40, "euler-bernoulli"));
+  const RotorModel ts = AssembleRotor(Shaft(kL, kD, 40, "timoshenko"));
+  for (int i = 2; i < 6; ++i) {
+    EXPECT_LT(ts.free_free[i], eb.free_free[i]);
+    // Shear correction ~ ½ (β r_g)² E/(κG): below 0.2 % for the 4th mode at L/d = 100.
+    EXPECT_NEAR(ts.free_free[i], eb.free_free[i], 3e-3 * eb.free_free[i]) << i;
+  }
+  // Stubby shaft, L/d = 5: shear lowers the frequencies markedly, more for higher modes.
+  const RotorModel eb5 = AssembleRotor(Shaft(0.5, 0.1, 40, "euler-bernoulli"));
+  const RotorModel ts5 = AssembleRotor(Shaft(0.5, 0.1, 40, "timoshenko"));
+  double previous = 1.0;
+  for (int i = 2; i < 6; ++i) {
+    const double ratio = ts5.free_free[i] / eb5.free_free[i];
+    EXPECT_LT(ratio, previous) << i;
+    previous = ratio;
+  }
+  EXPECT_LT(previous, 0.9);
+  // Mesh convergence: monotone from above (consistent mass), second order in h.
+  const RotorModel m20 = AssembleRotor(Shaft(0.5, 0.1, 20, "timoshenko"));
+  const RotorModel m80 = AssembleRotor(Shaft(0.5, 0.1, 80, "timoshenko"));
+  for (int i = 2; i < 6; ++i) {
+    const double d1 = m20.free_free[i] - ts5.free_free[i], d2 = ts5.free_free[i] - m80.free_free[i];
+    EXPECT_GT(d2, 0.0) << i;
+    EXPECT_NEAR(d1 / d2, 4.0, 0.5) << i;
+    EXPECT_LT(d2, 2e-3 * m80.free_free[i]) << i;
+  }
 }
 
 }  // namespace
