@@ -166,7 +166,7 @@ class PathFollower {
         mu = std::max(mu * 0.5, settings_.min_mu);
       }
       const double t_final = nu / (eps * std::max(1.0, std::abs(c.dot(*x))));
-      t = last ? t * 2.0 : std::min(t * mu, t_final * (1.0 + 1e-12));
+      t = last ? t * 2.0 : std::min(t * mu, t_final * (1.0 + 1e-3));
     }
   }
 
@@ -381,7 +381,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     case PathResult::Status::kFailed: {
       // Failure late on the path (gap already small) is reduced accuracy, not an error.
       const double rel_gap = result.duality_gap / std::max(1.0, std::abs(result.objective));
-      if (p2.t > 0.0 && rel_gap <= 1e-5) {
+      if (p2.t > 0.0 && rel_gap <= 1e-4) {
         return finish(SdpStatus::kInaccurate, p2.message, p2.backend_status);
       }
       return finish(SdpStatus::kError, p2.message, p2.backend_status);

@@ -1,0 +1,131 @@
+// SDPLIB benchmark (not a test): time, iterations and relative error of every SDP backend.
+//
+//   OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 build/benchmarks/sdplib_bench [problem ...]
+//       [--solvers ipopt,newton,csdp,sdpa,dsdp] [--out benchmarks/results/sdplib.md]
+//
+// rel.err = |cᵀx − opt| / |opt| against SDPLIB's published optimum (for hinf, which SDPLIB gives
+// to 3–6 digits only, also against CSDP's value from ../shared/sdplib/BASELINES.md). `seconds`
+// is the backend's solve time (wall time of the external program's run for csdp/sdpa/dsdp).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/synthesis/output.h"
+
+namespace {
+
+using gyrosyn::solvers::SdpResult;
+
+// SDPLIB 1.2 optimal values (README_SDPLIB.md).
+const std::map<std::string, double> kKnownOptimum = {
+    {"control1", 17.78463}, {"control2", 8.3},     {"control3", 13.63327}, {"control4", 19.79423},
+    {"control5", 16.8836},  {"control6", 37.3044}, {"control7", 20.6251},  {"truss1", -8.999996},
+    {"truss2", -123.3804},  {"truss3", -9.109996}, {"truss4", -9.009996},  {"theta1", 23.0},
+    {"mcp100", 226.1574},   {"hinf1", 2.0326},     {"hinf2", 10.967},      {"hinf3", 56.9},
+    {"hinf4", 274.764},     {"hinf5", 363.0},      {"hinf6", 449.0},
+};
+
+std::vector<std::string> Split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+std::string Format(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  setenv("OMP_NUM_THREADS", "1", 1);
+  setenv("OPENBLAS_NUM_THREADS", "1", 1);
+  std::vector<std::string> problems;
+  std::vector<std::string> solvers = {"ipopt", "newton", "csdp", "sdpa", "dsdp"};
+  std::string out_path = std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/results/sdplib.md";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--solvers" && i + 1 < argc) {
+      solvers = Split(argv[++i]);
+    } else if (arg == "--out" && i + 1 < argc) {
+      out_path = argv[++i];
+    } else {
+      problems.push_back(arg);
+    }
+  }
+  if (problems.empty()) {
+    problems = {"control1", "control2", "control3", "control4", "control5", "control6", "control7",
+                "truss1",   "truss2",   "truss3",   "truss4",   "theta1",   "mcp100",   "hinf1",
+                "hinf2",    "hinf3",    "hinf4",    "hinf5",    "hinf6"};
+  }
+  std::ostringstream table;
+  table << "| problem | m | known opt |";
+  for (const std::string& s : solvers) table << " " << s << " t[s] | it | c'x | rel.err | st |";
+  table << "\n|---|---|---|";
+  for (size_t k = 0; k < solvers.size(); ++k) table << "---|---|---|---|---|";
+  table << "\n";
+  std::cout << table.str() << std::flush;
+  std::string body;
+  for (const std::string& name : problems) {
+    const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s";
+    gyrosyn::solvers::SdpProblem problem;
+    try {
+      problem = gyrosyn::solvers::ReadSdpaFile(path);
+    } catch (const std::exception& e) {
+      std::cerr << e.what() << "\n";
+      continue;
+    }
+    const auto known = kKnownOptimum.find(name);
+    const double opt = known == kKnownOptimum.end() ? std::nan("") : known->second;
+    std::ostringstream row;
+    row << "| " << name << " | " << problem.num_vars() << " | " << opt << " |";
+    for (const std::string& s : solvers) {
+      auto solver = gyrosyn::solvers::MakeSdpSolver(s);
+      std::string why;
+      if (!solver->available(&why)) {
+        row << " n/a | | | | |";
+        continue;
+      }
+      gyrosyn::solvers::SdpOptions options;
+      const SdpResult r = solver->Solve(problem, options);
+      const double rel = std::abs(r.objective - opt) / std::abs(opt);
+      row << " " << Format("%.3f", r.seconds) << " | " << r.iterations << " | "
+          << Format("%.9g", r.objective) << " | " << Format("%.1e", rel) << " | "
+          << gyrosyn::solvers::ToString(r.status) << " |";
+      if (r.status != gyrosyn::solvers::SdpStatus::kOptimal && !r.message.empty()) {
+        std::cerr << name << "/" << s << ": " << r.message << "\n";
+      }
+    }
+    row << "\n";
+    std::cout << row.str() << std::flush;
+    body += row.str();
+  }
+  std::ostringstream doc;
+  doc << "# SDPLIB benchmark\n\nSingle thread (OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1), "
+         "default SdpOptions (tolerance 1e-8). Command: `benchmarks/run_sdplib.sh`.\n"
+         "rel.err = |c'x - opt| / |opt| against SDPLIB's published optimum (hinf values there "
+         "have 3-6 digits only).\n\n"
+      << table.str() << body;
+  try {
+    gyrosyn::synthesis::WriteFileAtomic(out_path, doc.str());
+    std::cerr << "wrote " << out_path << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "could not write " << out_path << ": " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,100 @@
+// Every SDP backend on the shared tiny problems (analytic optima, infeasible, unbounded).
+// Checks statuses, optima and certificates: λ_min(F(x)) ≥ 0, Z ⪰ 0, cᵀx − tr(F0 Z) small.
+#include <cmath>
+#include <string>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "gyrosyn/solvers/sdp_solver.h"
+#include "solvers/tiny_problems.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+using testing::TinyProblem;
+
+double MinEig(const Eigen::MatrixXd& a) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(a, Eigen::EigenvaluesOnly).eigenvalues()(0);
+}
+
+class BackendTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+
+TEST_P(BackendTest, SolvesTinyProblem) {
+  const auto& [solver_name, problem_name] = GetParam();
+  std::unique_ptr<SdpSolver> solver = MakeSdpSolver(solver_name);
+  std::string why;
+  if (!solver->available(&why)) GTEST_SKIP() << solver_name << " unavailable: " << why;
+  TinyProblem tiny;
+  for (TinyProblem& t : testing::TinyProblems()) {
+    if (t.name == problem_name) tiny = std::move(t);
+  }
+  ASSERT_EQ(tiny.name, problem_name);
+  const SdpResult r = solver->Solve(tiny.problem);
+  EXPECT_EQ(r.backend, solver_name);
+  ASSERT_EQ(r.status, tiny.status) << r.BriefReport();
+  if (tiny.status != SdpStatus::kOptimal) {
+    EXPECT_FALSE(r.message.empty());
+    return;
+  }
+  EXPECT_NEAR(r.objective, tiny.objective, 1e-6 * std::max(1.0, std::abs(tiny.objective)))
+      << r.BriefReport();
+  if (r.x.size() == 0) return;  // external programs may not report x
+  ASSERT_EQ(r.x.size(), tiny.x.size());
+  EXPECT_LT((r.x - tiny.x).lpNorm<Eigen::Infinity>(), 1e-3) << r.x.transpose();
+  for (int j = 0; j < tiny.problem.num_blocks(); ++j) {
+    // Primal-dual solvers approach F(x) ⪰ 0 from outside: allow rounding-level violation.
+    EXPECT_GE(MinEig(tiny.problem.BlockValue(j, r.x)), -1e-7) << "block " << j;
+  }
+  if (r.Z.empty()) return;
+  ASSERT_EQ(static_cast<int>(r.Z.size()), tiny.problem.num_blocks());
+  for (const Eigen::MatrixXd& z : r.Z) EXPECT_GE(MinEig(z), -1e-9);
+  // Dual feasibility tr(F_i Z) = c_i and a small gap: an independent optimality certificate.
+  for (int i = 0; i < tiny.problem.num_vars(); ++i) {
+    double trace = 0.0;
+    for (int j = 0; j < tiny.problem.num_blocks(); ++j) {
+      const SdpBlock& b = tiny.problem.blocks[j];
+      for (size_t k = 0; k < b.vars.size(); ++k) {
+        if (b.vars[k] == i) trace += (Eigen::MatrixXd(b.F[k]).cwiseProduct(r.Z[j])).sum();
+      }
+    }
+    EXPECT_NEAR(trace, tiny.problem.c(i), 1e-6 * (1.0 + std::abs(tiny.problem.c(i))));
+  }
+  EXPECT_NEAR(r.objective, r.dual_objective, 1e-6 * std::max(1.0, std::abs(tiny.objective)));
+}
+
+std::vector<std::string> ProblemNames() {
+  std::vector<std::string> names;
+  for (const TinyProblem& t : testing::TinyProblems()) names.push_back(t.name);
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, BackendTest,
+                         ::testing::Combine(::testing::ValuesIn(SdpSolverNames()),
+                                            ::testing::ValuesIn(ProblemNames())),
+                         [](const auto& info) {
+                           return std::get<0>(info.param) + "_" + std::get<1>(info.param);
+                         });
+
+TEST(BackendNames, EveryNameMakesASolverAndUnknownNamesThrow) {
+  for (const std::string& name : SdpSolverNames()) {
+    EXPECT_EQ(MakeSdpSolver(name)->name(), name);
+  }
+  EXPECT_THROW(MakeSdpSolver("mosek"), std::invalid_argument);
+}
+
+TEST(IpoptBackend, KeepsIpoptStatusAndRejectsBadOptions) {
+  const TinyProblem tiny = testing::TwoByTwo();
+  auto solver = MakeSdpSolver("ipopt");
+  const SdpResult ok = solver->Solve(tiny.problem);
+  ASSERT_EQ(ok.status, SdpStatus::kOptimal);
+  EXPECT_FALSE(ok.backend_status.empty());
+  SdpOptions bad;
+  bad.backend_options["no_such_ipopt_option"] = "3";
+  const SdpResult r = solver->Solve(tiny.problem, bad);
+  EXPECT_EQ(r.status, SdpStatus::kError);
+  EXPECT_NE(r.message.find("no_such_ipopt_option"), std::string::npos) << r.message;
+}
+
+}  // namespace
+}  // namespace gyrosyn::solvers
