@@ -99,7 +99,9 @@ class SynthCommand : public Command {
       result = std::move(cert.result);
       used = cert.options;
       certify_message = cert.message;
-      std::cout << "  certify: " << cert.message << "\n";
+      std::cout << "  certify: " << cert.message << " (" << cert.rounds + 1 << " solves, "
+                << cert.total_iterations << " iterations, " << Fmt("%.3f", cert.total_seconds)
+                << " s in total)\n";
     } else {
       result = SynthesiseGainScheduled(plant, opts);
     }

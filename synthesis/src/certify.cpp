@@ -26,6 +26,8 @@ CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const Synth
       DenseVerificationSpeeds(plant.pmax, opts.grid_points, vopts.density);
   out.result = SynthesiseGainScheduled(plant, out.options);
   while (true) {
+    out.total_seconds += out.result.solver.seconds;
+    out.total_iterations += out.result.solver.iterations;
     if (!out.result.ok) {
       std::ostringstream s;
       s << "synthesis failed after " << out.rounds

@@ -100,7 +100,9 @@ struct CertifiedSynthesis {
   int rounds = 0;            ///< re-solves made (0 = the first solve passed)
   bool certified = false;    ///< dense check passed
   std::vector<double> added_speeds;
-  std::string message;  ///< "certified after N refinement rounds" / "limit reached …"
+  double total_seconds = 0.0;  ///< solver time summed over all solves
+  int total_iterations = 0;    ///< solver iterations summed over all solves
+  std::string message;         ///< "certified after N refinement rounds" / "limit reached …"
 };
 CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const SynthesisOptions& opts,
                                        int max_rounds = 5, const VerificationOptions& vopts = {});
