@@ -81,6 +81,9 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
                                         const LyapunovSolution* warm_start = nullptr);
 
 /// Minimum eigenvalues of LMI1 (over both rate vertices) and LMI2 at speed p for a solution.
+/// Evaluated in the scaled coordinates of the synthesis (x̃ = T x, Z = Dz Z̃ Dz): a congruence of
+/// the plant-coordinate LMIs, so the signs agree and the values are well conditioned. Throws
+/// std::invalid_argument for p outside [0, pmax] or a solution of the wrong size.
 struct LmiCheck {
   double lmi1_min_eig = 0.0;
   double lmi2_min_eig = 0.0;
