@@ -25,6 +25,7 @@
 // truncated and the unstable poles are lost.)
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -41,7 +42,12 @@ constexpr double kGyroWeight = 0.03;       // on w̃ and on z̃ (see the file co
 constexpr double kPassiveWeight = 1e-6;    // weight of projected-only channels (d, yv)
 // Large planes are first truncated modally to PreModes(r) modes (exact for the default rotor,
 // whose planes have 6 modes), so the dense O(n³) balanced truncation stays cheap on fine meshes.
-int PreModes(int dofs, int r) { return std::min(dofs, std::max(10 * r, 40)); }
+// Only damped modes are kept: modes above the damped free–free set have no projected damping,
+// i.e. poles on the imaginary axis, which AB09MD/AB09FD cannot treat as stable.
+int PreModes(const RotorModel& rotor, int r) {
+  const int damped = static_cast<int>(rotor.damping_coeffs.size()) + 2;  // + 2 rigid-body modes
+  return std::min({rotor.dofs_per_plane, std::max(10 * r, 40), std::max(damped, r)});
+}
 
 // Jp = L Lᵀ with L (2n×k) of full column rank k.
 Eigen::MatrixXd GyroFactor(const RotorModel& rotor) {
@@ -64,18 +70,19 @@ struct ReducedPlane {
   Eigen::MatrixXd A, Bu, Bw, Bd, Cy, Cz, Cyv;  // Bw, Cz in the factored gyro units (w̃, z̃)
 };
 
+// Poles that AB09MD keeps in its unstable part: Re λ ≥ −√eps (its boundary for ALPHA = 0).
 int CountUnstable(const Eigen::MatrixXd& A) {
+  const double boundary = -std::sqrt(std::numeric_limits<double>::epsilon());
   const Eigen::VectorXcd ev = Eigenvalues(A);
   int count = 0;
   for (int i = 0; i < ev.size(); ++i)
-    if (ev(i).real() >= 0.0) ++count;
+    if (ev(i).real() >= boundary) ++count;
   return count;
 }
 
 ReducedPlane ReducePlane(const RotorModel& rotor, int plane, bool coprime, int r,
                          const Eigen::MatrixXd& Lw) {
-  const int dofs = rotor.dofs_per_plane;
-  const PlaneModel full = ModalPlane(rotor, plane, PreModes(dofs, r));
+  const PlaneModel full = ModalPlane(rotor, plane, PreModes(rotor, r));
   const int nb = rotor.num_bearings(), ns = rotor.num_sensors(), k = static_cast<int>(Lw.cols());
   const bool unbalance = rotor.unbalance_dof >= 0;
   const int nd = unbalance ? 1 : 0;

@@ -5,6 +5,7 @@
 // Bd and the sensor-velocity output Cv are carried along with a negligible weight, so they are
 // projected by the same truncation without influencing it.
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -25,10 +26,12 @@ LpvPlant ReduceConventional(const RotorModel& rotor, double p, int order) {
                                 std::to_string(order) + ": must be in 1.." + std::to_string(nx));
   }
   const Eigen::MatrixXd A = full.A(p);
+  // Poles AB09MD keeps whole: Re λ ≥ −√eps (its boundary for ALPHA = 0).
+  const double boundary = -std::sqrt(std::numeric_limits<double>::epsilon());
   int unstable = 0;
   const Eigen::VectorXcd ev = Eigenvalues(A);
   for (int i = 0; i < ev.size(); ++i)
-    if (ev(i).real() >= 0.0) ++unstable;
+    if (ev(i).real() >= boundary) ++unstable;
   if (order < unstable) {
     throw std::invalid_argument(
         rotor.spec.source + ": conventional reduction order " + std::to_string(order) +
