@@ -1,8 +1,9 @@
 # gyrosyn_model: rotors, FE assembly, plane reduction, LPV plants.
 file(GLOB GYROSYN_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 
-# The default rotor is compiled in from the shipped TOML file.
+# The default rotors are compiled in from the shipped TOML files.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/rotors/mbc500.toml GYROSYN_MBC500_TOML)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/rotors/mbc500_heavy.toml GYROSYN_MBC500_HEAVY_TOML)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/default_rotor.cpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/default_rotor.cpp @ONLY)
 

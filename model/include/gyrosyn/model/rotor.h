@@ -70,6 +70,11 @@ RotorSpec ParseRotorSpec(std::string_view toml_text, const std::string& source);
 RotorSpec LoadRotorSpec(const std::string& path);
 /// The compiled-in MBC500 stand-in (model/rotors/mbc500.toml, SPEC §3).
 RotorSpec DefaultRotorSpec();
+/// The heavy-disk variant (model/rotors/mbc500_heavy.toml, SPEC §3), also compiled in.
+RotorSpec HeavyDiskRotorSpec();
+/// TOML text of the two compiled-in rotors (e.g. to save next to results for provenance).
+std::string_view DefaultRotorToml();
+std::string_view HeavyDiskRotorToml();
 /// `path` empty → DefaultRotorSpec(), otherwise LoadRotorSpec(path).
 RotorSpec LoadRotorSpecOrDefault(const std::string& path);
 

@@ -1,0 +1,346 @@
+// gyrosyn run: the whole pipeline and a report (issue 5, the README's main job).
+//
+// For each rotor (the job's rotor, or by default the MBC500 stand-in and the heavy-disk rotor) it
+// runs, as child processes of this same executable so that every step is exactly the subcommand a
+// user would run by hand:
+//   model --json --campbell   → DIR/<rotor>/model.json, campbell.csv/.png      (Table 1)
+//   reduce --bode-speed 628 --compare-conventional → plant.*, bode.*, reduction.json (Fig. 3)
+//   synth                      → gains.{json,mat,csv,h}                        (γ, bound, checks)
+//   simulate --controller both → runup.*, unbalance_response.*, simulation.json (Figs. 4, 5)
+// and then writes DIR/report.md from those JSON artefacts. A failed step is reported in the
+// report and makes the exit code 1; the remaining steps of that rotor are skipped.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "command.h"
+#include "gyrosyn/model/rotor.h"
+#include "gyrosyn/synthesis/job.h"
+#include "gyrosyn/synthesis/output.h"
+
+namespace gyrosyn::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kBodeSpeed = 628.0;  // rad/s, the paper's Fig. 3
+const double kPaperTable1[] = {1042.0, 2306.0, 3896.0, 4817.0};
+
+std::string Fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+/// Runs this executable with `args`; stdout goes to `stdout_path` (atomically) when non-empty,
+/// else to our stdout. Returns the child's exit code (127 when it could not start).
+int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path) {
+  std::cout.flush();
+  std::fflush(stdout);
+  const std::string tmp =
+      stdout_path.empty() ? "" : stdout_path + ".tmp." + std::to_string(::getpid());
+  const pid_t pid = ::fork();
+  if (pid < 0) return 127;
+  if (pid == 0) {
+    if (!tmp.empty()) {
+      std::FILE* f = std::fopen(tmp.c_str(), "w");
+      if (!f) ::_exit(127);
+      ::dup2(fileno(f), STDOUT_FILENO);
+    }
+    std::vector<char*> argv;
+    static char self[] = "gyrosyn";
+    argv.push_back(self);
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv("/proc/self/exe", argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  if (!tmp.empty()) {
+    std::error_code ec;
+    if (code == 0) {
+      fs::rename(tmp, stdout_path, ec);
+    } else {
+      fs::remove(tmp, ec);
+    }
+  }
+  return code;
+}
+
+json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) return json();
+  try {
+    return json::parse(in);
+  } catch (const std::exception&) {
+    return json();
+  }
+}
+
+double Num(const json& j, const char* key, double fallback = std::nan("")) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
+}
+
+struct RotorRun {
+  std::string name;
+  std::string title;
+  fs::path dir;
+  std::string failed_step;  ///< empty when every step succeeded
+  int failed_code = 0;
+};
+
+class RunCommand : public Command {
+ public:
+  void Configure(CLI::App& sub) override {
+    sub.add_option("--job", job_, "Job file (TOML, SPEC §9); default: every key at its default");
+    sub.add_option("--out", out_, "Output folder for the report and all artefacts")
+        ->capture_default_str();
+    sub.add_option("--grid", grid_, "Override the synthesis grid (≥ 2; smaller = faster)");
+    sub.add_option("--solver", solver_, "Override the SDP solver");
+    sub.footer(
+        "Without a rotor in the job, runs the MBC500 stand-in and the heavy-disk rotor (the "
+        "paper's two simulations). Writes OUT/report.md linking every plot and table.");
+  }
+
+  int Run() override {
+    const synthesis::JobSpec job = synthesis::LoadJobFileOrDefault(job_);  // validates early
+    if (grid_ != 0 && grid_ < 2) {
+      throw std::invalid_argument("command line: --grid: must be an integer ≥ 2, got " +
+                                  std::to_string(grid_));
+    }
+    synthesis::EnsureDirectory(out_);
+
+    std::vector<RotorRun> runs;
+    if (job.rotor.empty()) {
+      runs.push_back({"mbc500", "MBC500 stand-in (paper Fig. 4)", fs::path(out_) / "mbc500"});
+      runs.push_back(
+          {"mbc500_heavy", "Heavy-disk rotor (paper Fig. 5)", fs::path(out_) / "mbc500_heavy"});
+    } else {
+      const model::RotorSpec spec = model::LoadRotorSpec(job.rotor);
+      runs.push_back({spec.name, "Rotor " + spec.name, fs::path(out_) / spec.name});
+    }
+
+    for (RotorRun& run : runs) {
+      synthesis::EnsureDirectory(run.dir.string());
+      const std::string rotor_file = (run.dir / "rotor.toml").string();
+      if (job.rotor.empty()) {
+        synthesis::WriteFileAtomic(rotor_file,
+                                   std::string(run.name == "mbc500" ? model::DefaultRotorToml()
+                                                                    : model::HeavyDiskRotorToml()));
+      } else {
+        fs::copy_file(job.rotor, rotor_file, fs::copy_options::overwrite_existing);
+      }
+      std::cout << "== " << run.title << " → " << run.dir.string() << "\n";
+      RunSteps(job, rotor_file, &run);
+    }
+
+    WriteReport(runs);
+    std::cout << "wrote " << (fs::path(out_) / "report.md").string() << "\n";
+    for (const auto& r : runs) {
+      if (!r.failed_step.empty()) return kExitFailed;
+    }
+    return kExitOk;
+  }
+
+ private:
+  void RunSteps(const synthesis::JobSpec& job, const std::string& rotor, RotorRun* run) {
+    const std::string dir = run->dir.string();
+    auto step = [&](const std::string& name, const std::vector<std::string>& args,
+                    const std::string& stdout_path = "") {
+      if (!run->failed_step.empty()) return;
+      std::cout << "-- " << name << "\n";
+      const int code = RunSelf(args, stdout_path);
+      if (code != 0) {
+        run->failed_step = name;
+        run->failed_code = code;
+        std::cout << "-- " << name << " FAILED (exit " << code << ")\n";
+      }
+    };
+    step("model", {"model", "--rotor", rotor, "--json", "--campbell", dir + "/campbell.csv"},
+         dir + "/model.json");
+    step("reduce", {"reduce", "--rotor", rotor, "--method", model::ToString(job.method),
+                    "--modes-per-plane", std::to_string(job.modes_per_plane), "--bode-speed",
+                    Fmt("%g", kBodeSpeed), "--compare-conventional", "--out", dir});
+    std::vector<std::string> synth = {"synth", "--rotor", rotor, "--out", dir};
+    if (!job_.empty()) synth.insert(synth.begin() + 1, {"--job", job_});
+    if (grid_ != 0) synth.insert(synth.end(), {"--grid", std::to_string(grid_)});
+    if (!solver_.empty()) synth.insert(synth.end(), {"--solver", solver_});
+    step("synth", synth);
+    std::vector<std::string> sim = {"simulate",     "--gains", dir + "/gains.json",
+                                    "--rotor",      rotor,     "--controller",
+                                    job.controller, "--accel", Fmt("%.17g", job.acceleration),
+                                    "--out",        dir};
+    if (job.current_limit > 0) {
+      sim.insert(sim.end(), {"--current-limit", Fmt("%.17g", job.current_limit)});
+    }
+    step("simulate", sim);
+  }
+
+  static std::string Image(const fs::path& dir, const std::string& file, const std::string& alt) {
+    if (!fs::exists(dir / file)) return "*(" + alt + ": plot not produced; see the step's log)*\n";
+    return "![" + alt + "](" + (dir.filename() / file).string() + ")\n";
+  }
+
+  void WriteReport(const std::vector<RotorRun>& runs) const {
+    std::ostringstream md;
+    md << "# gyrosyn run report\n\n"
+       << "Pipeline of SPEC §1 on " << runs.size() << " rotor(s). Every number below is read "
+       << "from the JSON artefacts in the rotor folders; every plot is a PNG beside them.\n\n";
+    std::vector<std::string> differences;
+    for (const RotorRun& run : runs) {
+      const fs::path& d = run.dir;
+      md << "## " << run.title << "\n\n";
+      if (!run.failed_step.empty()) {
+        md << "**Step `" << run.failed_step << "` failed (exit " << run.failed_code
+           << ")**; later steps were skipped. Run it by hand for the message.\n\n";
+        differences.push_back(run.name + ": step " + run.failed_step + " failed");
+      }
+      const json model = ReadJson(d / "model.json");
+      if (!model.is_null()) {
+        md << "### Model (paper Table 1)\n\n| mode | paper [rad/s] | gyrosyn horizontal free–free "
+              "[rad/s] |\n|---|---|---|\n";
+        std::vector<double> flex;
+        if (model.contains("free_free") && model["free_free"].contains("horizontal")) {
+          for (const auto& w : model["free_free"]["horizontal"]) {
+            if (w.is_number() && w.get<double>() > 1.0) flex.push_back(w.get<double>());
+          }
+        }
+        for (size_t k = 0; k < flex.size() && k < 4; ++k) {
+          md << "| " << k + 3 << " | "
+             << (run.name == "mbc500" ? Fmt("%.0f", kPaperTable1[k]) : "—") << " | "
+             << Fmt("%.2f", flex[k]) << " |\n";
+        }
+        if (model.contains("bearings")) {
+          const json& b = model["bearings"];
+          md << "\nMass " << Fmt("%.5f", Num(model, "mass"))
+             << " kg; AMB ki = " << Fmt("%.4g", Num(b, "ki"))
+             << " N/A, kx_h = " << Fmt("%.5g", Num(b, "kx_h"))
+             << " N/m, kx_v = " << Fmt("%.5g", Num(b, "kx_v")) << " N/m, vertical steady current "
+             << Fmt("%.5f", Num(b, "steady_current_v")) << " A.\n\n";
+        }
+        md << Image(d, "campbell.png", "Campbell diagram") << "\n";
+      }
+      const json red = ReadJson(d / "reduction.json");
+      if (!red.is_null()) {
+        md << "### Reduction at p = " << Num(red, "bode_speed") << " rad/s (paper Fig. 3)\n\n"
+           << "Band error max|H − H_r| / max|H| over 10–2000 rad/s, left horizontal current → "
+              "left horizontal sensor:\n\n| model | states | band error |\n|---|---|---|\n";
+        if (red.contains("band_error")) {
+          for (const auto& [name, err] : red["band_error"].items()) {
+            const int states = red["reduced_states"].value(name, 0);
+            md << "| " << name << " | " << states << " | " << Fmt("%.3e", err.get<double>())
+               << " |\n";
+          }
+        }
+        md << "\n" << Image(d, "bode.png", "Bode diagram") << "\n";
+      }
+      const json gains = ReadJson(d / "gains.json");
+      if (!gains.is_null()) {
+        const double gamma = Num(gains, "gamma"), lb = Num(gains, "gamma_lower_bound");
+        const json& v = gains["verification"];
+        const json& s = gains["solver"];
+        md << "### Gain-scheduled synthesis\n\n| quantity | value |\n|---|---|\n"
+           << "| γ (guaranteed bound) | " << Fmt("%.8g", gamma) << " |\n"
+           << "| pointwise-LQR lower bound | " << Fmt("%.8g", lb) << " |\n"
+           << "| gap (γ − lb)/lb | " << Fmt("%.2f", 100.0 * (gamma - lb) / lb) << " % |\n"
+           << "| Lyapunov / γ mode | " << gains.value("lyapunov", "?") << " / "
+           << gains.value("gamma_mode", "?") << " |\n"
+           << "| states / grid points | " << gains.value("states", 0) << " / "
+           << gains["grid"].size() << " |\n"
+           << "| solver | " << s.value("name", "?") << ", " << s.value("status", "?") << ", "
+           << Fmt("%.2f", Num(s, "seconds")) << " s, " << s.value("iterations", 0)
+           << " iterations |\n"
+           << "| LMI min eigenvalue (dense grid) | " << Fmt("%.3e", Num(v, "lmi_min_eig")) << " |\n"
+           << "| reduced closed loop max Re λ | " << Fmt("%.4g", Num(v, "reduced_max_real"))
+           << " s⁻¹ |\n"
+           << "| full-model closed loop max Re λ | " << Fmt("%.4g", Num(v, "full_max_real"))
+           << " s⁻¹ |\n";
+        const bool full_stable = v.value("full_stable", false);
+        const bool lq_stable = gains["lq"].value("full_stable", false);
+        md << "| full model stable (GS) | " << (full_stable ? "yes" : "**NO — spillover**")
+           << " |\n| full model stable (LQ at " << Num(gains["lq"], "p") << " rad/s) | "
+           << (lq_stable ? "yes" : "**NO**") << " |\n\n";
+        if (!full_stable) {
+          md << "> **Warning:** the gain-scheduled controller designed on the reduced plant "
+                "destabilises the full model at some speeds (spillover of truncated modes). "
+                "The paper does not report this.\n\n";
+          differences.push_back(run.name + ": GS controller unstable on the full model");
+        }
+        if (!lq_stable) {
+          differences.push_back(run.name +
+                                ": conventional LQ controller unstable on the full model");
+        }
+      }
+      const json sim = ReadJson(d / "simulation.json");
+      if (!sim.is_null() && sim.contains("controllers")) {
+        md << "### Run-up " << Num(sim, "p0") << " → " << Num(sim, "p1") << " rad/s at "
+           << Num(sim, "acceleration") << " rad/s² (paper Figs. 4/5)\n\n"
+           << "| controller | diverged | peak left-h displacement [µm] | at p [rad/s] | peak "
+              "near 1st critical [µm] | at p [rad/s] | peak current [A] |\n"
+              "|---|---|---|---|---|---|---|\n";
+        double gs_peak = NAN, lq_peak = NAN;
+        bool any_diverged = false;
+        for (const auto& [name, c] : sim["controllers"].items()) {
+          md << "| " << name << " | " << (c.value("diverged", false) ? "**yes**" : "no") << " | "
+             << Fmt("%.3f", 1e6 * Num(c, "peak_displacement")) << " | "
+             << Fmt("%.0f", Num(c, "peak_speed")) << " | "
+             << Fmt("%.3f", 1e6 * Num(c, "window_peak_displacement")) << " | "
+             << Fmt("%.0f", Num(c, "window_peak_speed")) << " | "
+             << Fmt("%.4f", Num(c, "peak_current")) << " |\n";
+          if (name == "gs") gs_peak = Num(c, "window_peak_displacement");
+          if (name == "lq") lq_peak = Num(c, "window_peak_displacement");
+          if (c.value("diverged", false))
+            differences.push_back(run.name + ": " + name + " run-up diverged");
+        }
+        md << "\n"
+           << Image(d, "runup.png", "Run-up displacement vs speed")
+           << Image(d, "unbalance_response.png", "Frozen-speed unbalance response") << "\n";
+        if (std::isfinite(gs_peak) && std::isfinite(lq_peak) && lq_peak > 0.0 && !any_diverged) {
+          md << "Near the first critical speed the GS controller's peak is "
+             << Fmt("%.1f", 100.0 * gs_peak / lq_peak) << " % of the LQ controller's.\n\n";
+          if (gs_peak > lq_peak) {
+            differences.push_back(run.name +
+                                  ": GS peak near the first critical speed exceeds the LQ peak "
+                                  "(the paper claims GS reduces it)");
+          }
+        }
+      }
+      md << "Artefacts: `" << d.filename().string() << "/` (rotor.toml, model.json, campbell.csv, "
+         << "plant.json/.mat, bode.csv, reduction.json, gains.json/.mat/.csv/.h, runup.csv, "
+            "unbalance_response.csv, simulation.json).\n\n";
+    }
+    md << "## Where the results differ from the paper's claims\n\n";
+    if (differences.empty()) {
+      md << "Nothing flagged: every controller is stable on the full model and the GS peak near "
+            "the first critical speed is below the LQ peak.\n";
+    } else {
+      for (const auto& d : differences) md << "- " << d << "\n";
+    }
+    synthesis::WriteFileAtomic((fs::path(out_) / "report.md").string(), md.str());
+  }
+
+  std::string job_;
+  std::string out_ = "out";
+  std::string solver_;
+  int grid_ = 0;
+};
+
+}  // namespace
+
+GYROSYN_REGISTER_COMMAND("run", "The whole pipeline on the default rotors and a report (report.md)",
+                         RunCommand);
+
+}  // namespace gyrosyn::cli

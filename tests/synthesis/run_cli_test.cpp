@@ -1,0 +1,76 @@
+// `gyrosyn run` end to end on a small grid: every step runs, report.md links only files that
+// exist, and the numbers in it come from the artefacts.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+namespace fs = std::filesystem;
+
+int Run(const std::string& args, const fs::path& log) {
+  const std::string cmd =
+      std::string(GYROSYN_EXECUTABLE) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WEXITSTATUS(status);
+}
+
+std::string ReadAll(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(RunCli, DefaultPipelineProducesEveryLinkedFile) {
+  const fs::path out = fs::temp_directory_path() / "gyrosyn_run_cli_test";
+  fs::remove_all(out);
+  const int code = Run("run --grid 3 --out " + out.string(), out.string() + ".log");
+  // Exit 0, or 1 when a step failed; either way the report must exist and be consistent.
+  ASSERT_TRUE(code == 0 || code == 1) << ReadAll(out.string() + ".log");
+  const fs::path report = out / "report.md";
+  ASSERT_TRUE(fs::exists(report)) << ReadAll(out.string() + ".log");
+  const std::string md = ReadAll(report);
+  EXPECT_NE(md.find("## MBC500 stand-in"), std::string::npos);
+  EXPECT_NE(md.find("## Heavy-disk rotor"), std::string::npos);
+  EXPECT_NE(md.find("1042.00"), std::string::npos);  // Table 1 reproduced
+  // Every image link resolves to a file.
+  const std::regex link(R"(!\[[^\]]*\]\(([^)]+)\))");
+  int links = 0;
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), link); it != std::sregex_iterator();
+       ++it) {
+    ++links;
+    EXPECT_TRUE(fs::exists(out / (*it)[1].str())) << (*it)[1].str();
+  }
+  EXPECT_GE(links, 6);
+  for (const char* rotor : {"mbc500", "mbc500_heavy"}) {
+    for (const char* f : {"model.json", "reduction.json", "gains.json", "simulation.json"}) {
+      EXPECT_TRUE(fs::exists(out / rotor / f)) << rotor << "/" << f;
+    }
+  }
+  // γ in the report is the one in gains.json.
+  std::ifstream gains(out / "mbc500" / "gains.json");
+  const nlohmann::json g = nlohmann::json::parse(gains);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.8g", g["gamma"].get<double>());
+  EXPECT_NE(md.find(buf), std::string::npos) << buf;
+  EXPECT_EQ(g["grid"].size(), 3u);
+}
+
+TEST(RunCli, BadJobFileIsAUsageError) {
+  const fs::path dir = fs::temp_directory_path() / "gyrosyn_run_cli_badjob";
+  fs::create_directories(dir);
+  std::ofstream(dir / "job.toml") << "[synthesis]\ngrid_points = 1\n";
+  const fs::path log = dir / "log.txt";
+  EXPECT_EQ(
+      Run("run --job " + (dir / "job.toml").string() + " --out " + (dir / "out").string(), log), 2);
+  EXPECT_NE(ReadAll(log).find("grid_points"), std::string::npos) << ReadAll(log);
+  EXPECT_FALSE(fs::exists(dir / "out" / "report.md"));
+}
+
+}  // namespace
