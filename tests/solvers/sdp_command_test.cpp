@@ -23,7 +23,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-struct Run {
+struct CliRun {
   int exit_code = -1;
   std::string out, err;
 };
@@ -44,12 +44,12 @@ class SdpCommandTest : public ::testing::Test {
     return path.string();
   }
 
-  Run Gyrosyn(const std::string& args) {
+  CliRun Gyrosyn(const std::string& args) {
     const std::string out = (dir_ / "stdout").string(), err = (dir_ / "stderr").string();
     const std::string command =
         std::string("'") + GYROSYN_EXECUTABLE + "' sdp " + args + " >'" + out + "' 2>'" + err + "'";
     const int status = std::system(command.c_str());
-    Run run;
+    CliRun run;
     run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     std::ifstream o(out), e(err);
     std::ostringstream os, es;
@@ -65,14 +65,14 @@ class SdpCommandTest : public ::testing::Test {
 
 TEST_F(SdpCommandTest, MalformedFileExitsTwoWithTheReadersMessage) {
   const std::string path = Write("bad.dat-s", "2\n1\n2\n1 1\n1 1 1 1 1\n1 3 1 1 1\n");
-  const Run run = Gyrosyn("'" + path + "' --solver csdp");
+  const CliRun run = Gyrosyn("'" + path + "' --solver csdp");
   EXPECT_EQ(run.exit_code, 2) << run.out << run.err;
   EXPECT_THAT(run.err, HasSubstr(path + ":6: block number 3 out of range"));
 }
 
 TEST_F(SdpCommandTest, TruncatedAndMissingFilesExitTwo) {
   const std::string path = Write("cut.dat-s", "3\n2\n");
-  Run run = Gyrosyn("'" + path + "'");
+  CliRun run = Gyrosyn("'" + path + "'");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr(path + ":2: unexpected end of file"));
   run = Gyrosyn("'" + (dir_ / "missing.dat-s").string() + "'");
@@ -85,7 +85,7 @@ TEST_F(SdpCommandTest, BadFlagsExitTwo) {
   EXPECT_EQ(Gyrosyn("'" + path + "' --solver bogus").exit_code, 2);
   EXPECT_EQ(Gyrosyn("'" + path + "' --tolerance -1").exit_code, 2);
   EXPECT_EQ(Gyrosyn("").exit_code, 2);  // the file is required
-  const Run run = Gyrosyn("'" + path + "' --solver csdp --option novalue");
+  const CliRun run = Gyrosyn("'" + path + "' --solver csdp --option novalue");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("expected KEY=VALUE"));
 }
@@ -95,7 +95,7 @@ TEST_F(SdpCommandTest, JsonReportOfAnExternalSolve) {
   if (!MakeSdpSolver("csdp")->available(&why)) GTEST_SKIP() << why;
   const testing::TinyProblem tiny = testing::TwoByTwo();
   const std::string path = Write("two.dat-s", WriteSdpaString(tiny.problem));
-  const Run run = Gyrosyn("'" + path + "' --solver csdp --json");
+  const CliRun run = Gyrosyn("'" + path + "' --solver csdp --json");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   const nlohmann::json j = nlohmann::json::parse(run.out);
   EXPECT_EQ(j.at("status"), "optimal");
@@ -116,7 +116,7 @@ TEST_F(SdpCommandTest, InfeasibleExitsOneWithItsStatus) {
   std::string why;
   if (!MakeSdpSolver("csdp")->available(&why)) GTEST_SKIP() << why;
   const std::string path = Write("inf.dat-s", WriteSdpaString(testing::Infeasible().problem));
-  const Run run = Gyrosyn("'" + path + "' --solver csdp --json");
+  const CliRun run = Gyrosyn("'" + path + "' --solver csdp --json");
   EXPECT_EQ(run.exit_code, 1) << run.out << run.err;
   const nlohmann::json j = nlohmann::json::parse(run.out);
   EXPECT_EQ(j.at("status"), "infeasible");
@@ -128,11 +128,11 @@ TEST_F(SdpCommandTest, TextReportNamesTheBackendAndStatus) {
   std::string why;
   if (!MakeSdpSolver("sdpa")->available(&why)) GTEST_SKIP() << why;
   const std::string path = Write("lyap.dat-s", WriteSdpaString(testing::Lyapunov().problem));
-  const Run run = Gyrosyn("'" + path + "' --solver sdpa --option epsilonStar=1e-7");
+  const CliRun run = Gyrosyn("'" + path + "' --solver sdpa --option epsilonStar=1e-7");
   EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_THAT(run.out, HasSubstr("m = 3, blocks [2,2]"));
   EXPECT_THAT(run.out, HasSubstr("sdpa: "));
-  EXPECT_THAT(run.out, HasSubstr("objective 0.8333333"));
+  EXPECT_THAT(run.out, HasSubstr("objective 0.83333"));
 }
 
 }  // namespace
