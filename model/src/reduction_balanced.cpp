@@ -49,19 +49,29 @@ int PreModes(const RotorModel& rotor, int r) {
   return std::min({rotor.dofs_per_plane, std::max(10 * r, 40), std::max(damped, r)});
 }
 
-// Jp = L Lᵀ with L (2n×k) of full column rank k.
-Eigen::MatrixXd GyroFactor(const RotorModel& rotor) {
-  const Eigen::MatrixXd Jp(rotor.Jp);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (Jp + Jp.transpose()));
+// A factor L (2n×k) with Φ_hᵀ Jp Φ_v = (Φ_hᵀ L)(Lᵀ Φ_v) for the two planes' (pre-truncated)
+// modal bases, without factoring the full 2n×2n Jp: with Q an orthonormal basis of
+// span[Φ_h, Φ_v], Φ = Q Qᵀ Φ, so Jp may be replaced by Q (Qᵀ Jp Q) Qᵀ, and the small
+// Qᵀ Jp Q = U D Uᵀ gives L = Q U D^½ (positive eigenvalues only; Jp ⪰ 0).
+Eigen::MatrixXd GyroFactor(const RotorModel& rotor, const Eigen::MatrixXd& phi_h,
+                           const Eigen::MatrixXd& phi_v) {
+  Eigen::MatrixXd basis(phi_h.rows(), phi_h.cols() + phi_v.cols());
+  basis << phi_h, phi_v;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(basis);
+  const int rank = static_cast<int>(qr.rank());
+  const Eigen::MatrixXd Q =
+      Eigen::MatrixXd(qr.householderQ()) * Eigen::MatrixXd::Identity(basis.rows(), rank);
+  const Eigen::MatrixXd JpQ = Q.transpose() * (rotor.Jp * Q);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (JpQ + JpQ.transpose()));
   const Eigen::VectorXd d = eig.eigenvalues();
   const double dmax = d.size() ? d.cwiseAbs().maxCoeff() : 0.0;
   int k = 0;
   for (int i = 0; i < d.size(); ++i)
     if (d(i) > 1e-12 * dmax) ++k;
-  Eigen::MatrixXd L(Jp.rows(), k);
+  Eigen::MatrixXd L(Q.rows(), k);
   int col = 0;
   for (int i = 0; i < d.size(); ++i) {
-    if (d(i) > 1e-12 * dmax) L.col(col++) = eig.eigenvectors().col(i) * std::sqrt(d(i));
+    if (d(i) > 1e-12 * dmax) L.col(col++) = Q * eig.eigenvectors().col(i) * std::sqrt(d(i));
   }
   return L;
 }
@@ -80,9 +90,8 @@ int CountUnstable(const Eigen::MatrixXd& A) {
   return count;
 }
 
-ReducedPlane ReducePlane(const RotorModel& rotor, int plane, bool coprime, int r,
-                         const Eigen::MatrixXd& Lw) {
-  const PlaneModel full = ModalPlane(rotor, plane, PreModes(rotor, r));
+ReducedPlane ReducePlane(const RotorModel& rotor, const PlaneModel& full, int plane, bool coprime,
+                         int r, const Eigen::MatrixXd& Lw) {
   const int nb = rotor.num_bearings(), ns = rotor.num_sensors(), k = static_cast<int>(Lw.cols());
   const bool unbalance = rotor.unbalance_dof >= 0;
   const int nd = unbalance ? 1 : 0;
@@ -140,9 +149,13 @@ ReducedPlane ReducePlane(const RotorModel& rotor, int plane, bool coprime, int r
 LpvPlant ReduceBalancedPlanes(const RotorModel& rotor, bool coprime, int r) {
   CheckModesPerPlane(rotor, r);
   const double pmax = rotor.spec.max_speed > 0.0 ? rotor.spec.max_speed : 1.0;
-  const Eigen::MatrixXd Lw = GyroFactor(rotor) * std::sqrt(pmax);
-  const ReducedPlane h = ReducePlane(rotor, 0, coprime, r, Lw);
-  const ReducedPlane v = ReducePlane(rotor, 1, coprime, r, Lw);
+  const int modes = PreModes(rotor, r);
+  const PlaneModel full_h = ModalPlane(rotor, 0, modes);
+  const PlaneModel full_v = ModalPlane(rotor, 1, modes);
+  const Eigen::MatrixXd Lw =
+      GyroFactor(rotor, full_h.Cz.rightCols(modes), full_v.Cz.rightCols(modes)) * std::sqrt(pmax);
+  const ReducedPlane h = ReducePlane(rotor, full_h, 0, coprime, r, Lw);
+  const ReducedPlane v = ReducePlane(rotor, full_v, 1, coprime, r, Lw);
   const int np = 2 * r, nx = 4 * r;
   const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
 
