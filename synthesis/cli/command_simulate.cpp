@@ -233,13 +233,22 @@ class SimulateCommand : public Command {
       const UnbalanceResponse& fr = responses.back();
       std::cout << "  " << r.BriefReport() << "\n";
       if (opts.window_lo < opts.window_hi) {
-        std::cout << "      near the first critical speed " << Fmt("%.1f", critical)
-                  << " rad/s: peak " << Fmt("%.4g", r.window_peak_displacement * 1e6)
-                  << " µm at p = " << Fmt("%.1f", r.window_peak_speed) << " rad/s\n";
+        std::cout << "      near the first critical speed " << Fmt("%.1f", critical) << " rad/s: ";
+        if (r.diverged && r.diverged_speed < opts.window_lo) {
+          std::cout << "not reached (diverged before)\n";
+        } else {
+          std::cout << "peak " << Fmt("%.4g", r.window_peak_displacement * 1e6)
+                    << " µm at p = " << Fmt("%.1f", r.window_peak_speed) << " rad/s\n";
+        }
       }
-      std::cout << "      frozen-speed response: peak " << Fmt("%.4g", fr.peak_displacement * 1e6)
-                << " µm at p = " << Fmt("%.1f", fr.peak_speed) << " rad/s; "
-                << (fr.all_stable ? "loop stable at every speed"
+      std::cout << "      frozen-speed response: ";
+      if (fr.unstable_speeds.size() == grid.size()) {
+        std::cout << "no steady state; ";
+      } else {
+        std::cout << "peak " << Fmt("%.4g", fr.peak_displacement * 1e6)
+                  << " µm at p = " << Fmt("%.1f", fr.peak_speed) << " rad/s; ";
+      }
+      std::cout << (fr.all_stable ? "loop stable at every speed"
                                   : "WARNING: frozen loop UNSTABLE at " +
                                         std::to_string(fr.unstable_speeds.size()) + " of " +
                                         std::to_string(grid.size()) + " speeds")
@@ -388,10 +397,14 @@ class SimulateCommand : public Command {
       << "set title 'Frozen-speed unbalance response (steady state at s = jp)'\n"
       << "set ylabel '|y_{h1}| (µm)'\nset logscale y\nset format y '%g'\n";
     std::ostringstream disp, cur;
+    bool any = false;
     for (size_t k = 0; k < responses.size(); ++k) {
+      if (responses[k].unstable_speeds.size() == responses[k].points.size()) continue;
+      const bool first = !any;
+      any = true;
       const std::string name = responses[k].controller == "gs" ? "GS" : "LQ";
       const int base = 2 + static_cast<int>(k) * per_resp;
-      disp << (k ? ", " : "") << Quote(response_csv) << " skip 1 using 1:($" << base
+      disp << (first ? "" : ", ") << Quote(response_csv) << " skip 1 using 1:($" << base
            << "*1e6) with lines lw 1.5 lc rgb '" << colours[k % 2] << "' title '" << name
            << (responses[k].all_stable ? "" : " (unstable speeds omitted)") << "'";
       // Largest current amplitude over the channels.
@@ -400,8 +413,15 @@ class SimulateCommand : public Command {
         const std::string c = "$" + std::to_string(base + ny + j);
         expr = "(" + expr + " > " + c + " ? " + expr + " : " + c + ")";
       }
-      cur << (k ? ", " : "") << Quote(response_csv) << " skip 1 using 1:(" << expr
+      cur << (first ? "" : ", ") << Quote(response_csv) << " skip 1 using 1:(" << expr
           << ") with lines lw 1.5 lc rgb '" << colours[k % 2] << "' title '" << name << "'";
+    }
+    if (!any) {  // no steady state anywhere: say so instead of an empty (failing) plot
+      const std::string none =
+          "plot NaN title 'no steady state: frozen loop unstable at every speed'";
+      disp.str(none);
+      cur.str(none);
+      s << "set yrange [0.001:1]\n";
     }
     s << "plot " << disp.str() << "\n"
       << "unset title\nset xlabel 'rotor speed p (rad/s)'\nset ylabel 'max current amplitude (A)'\n"
