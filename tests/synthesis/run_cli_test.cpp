@@ -1,5 +1,7 @@
 // `gyrosyn run` end to end on a small grid: every step runs, report.md links only files that
 // exist, and the numbers in it come from the artefacts.
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,7 +15,7 @@
 namespace {
 namespace fs = std::filesystem;
 
-int Run(const std::string& args, const fs::path& log) {
+int RunGyrosyn(const std::string& args, const fs::path& log) {
   const std::string cmd =
       std::string(GYROSYN_EXECUTABLE) + " " + args + " > " + log.string() + " 2>&1";
   const int status = std::system(cmd.c_str());
@@ -30,7 +32,7 @@ std::string ReadAll(const fs::path& p) {
 TEST(RunCli, DefaultPipelineProducesEveryLinkedFile) {
   const fs::path out = fs::temp_directory_path() / "gyrosyn_run_cli_test";
   fs::remove_all(out);
-  const int code = Run("run --grid 3 --out " + out.string(), out.string() + ".log");
+  const int code = RunGyrosyn("run --grid 3 --out " + out.string(), out.string() + ".log");
   // Exit 0, or 1 when a step failed; either way the report must exist and be consistent.
   ASSERT_TRUE(code == 0 || code == 1) << ReadAll(out.string() + ".log");
   const fs::path report = out / "report.md";
@@ -68,7 +70,9 @@ TEST(RunCli, BadJobFileIsAUsageError) {
   std::ofstream(dir / "job.toml") << "[synthesis]\ngrid_points = 1\n";
   const fs::path log = dir / "log.txt";
   EXPECT_EQ(
-      Run("run --job " + (dir / "job.toml").string() + " --out " + (dir / "out").string(), log), 2);
+      RunGyrosyn("run --job " + (dir / "job.toml").string() + " --out " + (dir / "out").string(),
+                 log),
+      2);
   EXPECT_NE(ReadAll(log).find("grid_points"), std::string::npos) << ReadAll(log);
   EXPECT_FALSE(fs::exists(dir / "out" / "report.md"));
 }
