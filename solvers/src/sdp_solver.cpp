@@ -11,13 +11,20 @@ namespace gyrosyn::solvers {
 
 std::string ToString(SdpStatus status) {
   switch (status) {
-    case SdpStatus::kNotRun: return "not_run";
-    case SdpStatus::kOptimal: return "optimal";
-    case SdpStatus::kInfeasible: return "infeasible";
-    case SdpStatus::kUnbounded: return "unbounded";
-    case SdpStatus::kInaccurate: return "inaccurate";
-    case SdpStatus::kError: return "error";
-    case SdpStatus::kCancelled: return "cancelled";
+    case SdpStatus::kNotRun:
+      return "not_run";
+    case SdpStatus::kOptimal:
+      return "optimal";
+    case SdpStatus::kInfeasible:
+      return "infeasible";
+    case SdpStatus::kUnbounded:
+      return "unbounded";
+    case SdpStatus::kInaccurate:
+      return "inaccurate";
+    case SdpStatus::kError:
+      return "error";
+    case SdpStatus::kCancelled:
+      return "cancelled";
   }
   return "error";
 }

@@ -44,9 +44,8 @@ inline constexpr int kExitUsage = 2;
 #define GYROSYN_CONCAT_INNER(a, b) a##b
 #define GYROSYN_CONCAT(a, b) GYROSYN_CONCAT_INNER(a, b)
 /// GYROSYN_REGISTER_COMMAND("model", "Assemble the rotor model", ModelCommand);
-#define GYROSYN_REGISTER_COMMAND(NAME, DESCRIPTION, TYPE)                              \
-  static const bool GYROSYN_CONCAT(gyrosyn_registered_, __LINE__) =                    \
-      ::gyrosyn::cli::RegisterCommand({NAME, DESCRIPTION, [] {                          \
-                                         return std::unique_ptr<::gyrosyn::cli::Command>( \
-                                             new TYPE());                               \
-                                       }})
+#define GYROSYN_REGISTER_COMMAND(NAME, DESCRIPTION, TYPE)           \
+  static const bool GYROSYN_CONCAT(gyrosyn_registered_, __LINE__) = \
+      ::gyrosyn::cli::RegisterCommand(                              \
+          {NAME, DESCRIPTION,                                       \
+           [] { return std::unique_ptr<::gyrosyn::cli::Command>(new TYPE()); }})

@@ -13,15 +13,15 @@ namespace gyrosyn::model {
 struct RotorModel;
 
 struct LpvPlant {
-  Eigen::MatrixXd A0;  ///< (n×n) speed-independent part
-  Eigen::MatrixXd A1;  ///< (n×n) gyroscopic part, per rad/s
-  Eigen::MatrixXd B;   ///< (n×nu) current inputs, A; u = [i_h…; i_v…]
-  Eigen::MatrixXd C;   ///< (ny×n) sensor displacements, m; y = [y_h; y_v]
-  Eigen::MatrixXd Cv;  ///< (ny×n) sensor velocities, m/s (used by the weight Qh, SPEC §5)
-  Eigen::MatrixXd Bd;  ///< (n×2) unbalance force input [f_h; f_v] at the unbalance node, N
-                       ///< (zero columns when the rotor has no unbalance element)
-  double pmax = 0.0;   ///< rad/s
-  double ki = 0.0;     ///< AMB current gain, N/A; bearing-force input is B / ki
+  Eigen::MatrixXd A0;       ///< (n×n) speed-independent part
+  Eigen::MatrixXd A1;       ///< (n×n) gyroscopic part, per rad/s
+  Eigen::MatrixXd B;        ///< (n×nu) current inputs, A; u = [i_h…; i_v…]
+  Eigen::MatrixXd C;        ///< (ny×n) sensor displacements, m; y = [y_h; y_v]
+  Eigen::MatrixXd Cv;       ///< (ny×n) sensor velocities, m/s (used by the weight Qh, SPEC §5)
+  Eigen::MatrixXd Bd;       ///< (n×2) unbalance force input [f_h; f_v] at the unbalance node, N
+                            ///< (zero columns when the rotor has no unbalance element)
+  double pmax = 0.0;        ///< rad/s
+  double ki = 0.0;          ///< AMB current gain, N/A; bearing-force input is B / ki
   int modes_per_plane = 0;  ///< r (0 for the full model)
   std::string method;       ///< "full" | "modal" | "balanced" | "coprime" | "conventional"
   /// Suggested diagonal state scaling T (x̃ = T x) for well-conditioned LMIs (SPEC §5): |ω_i| on

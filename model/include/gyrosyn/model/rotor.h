@@ -35,9 +35,9 @@ struct ElementSpec {
 /// SPEC §2.1 with EI = E π d⁴/64, consistent translational mass (ρA), consistent rotary inertia
 /// ρI ∫N'ᵀN' and consistent polar inertia Jp = 2ρI ∫N'ᵀN' (enters G(p) like the lumped Jp).
 struct ShaftSegmentSpec {
-  double length = 0.0;    ///< m, total length of the segment
-  double diameter = 0.0;  ///< m, outer diameter
-  int elements = 1;       ///< number of beam elements the segment is meshed into
+  double length = 0.0;                     ///< m, total length of the segment
+  double diameter = 0.0;                   ///< m, outer diameter
+  int elements = 1;                        ///< number of beam elements the segment is meshed into
   std::string theory = "euler-bernoulli";  ///< "euler-bernoulli" | "timoshenko"
 };
 
@@ -91,25 +91,25 @@ struct BearingLinearisation {
 /// factor form C = (M Φd) diag(c) (M Φd)ᵀ over the damped flexible modes Φd (2n×k).
 struct RotorModel {
   RotorSpec spec;
-  int nodes = 0;                     ///< n
-  int dofs_per_plane = 0;            ///< 2n
-  double total_mass = 0.0;           ///< kg
+  int nodes = 0;            ///< n
+  int dofs_per_plane = 0;   ///< 2n
+  double total_mass = 0.0;  ///< kg
   BearingLinearisation bearings;
-  Eigen::SparseMatrix<double> M;     ///< mass, (2n×2n), same both planes
-  Eigen::SparseMatrix<double> K0;    ///< shaft stiffness, (2n×2n)
-  Eigen::SparseMatrix<double> Kh;    ///< K0 − AMB negative stiffness, horizontal
-  Eigen::SparseMatrix<double> Kv;    ///< K0 − AMB negative stiffness, vertical
-  Eigen::SparseMatrix<double> Jp;    ///< polar inertia / gyroscopic coupling, (2n×2n)
-  Eigen::MatrixXd damping_modes;     ///< Φd (2n×k), mass-normalised flexible modes of (K0, M)
-  Eigen::VectorXd damping_coeffs;    ///< 2 ζ ω_i for those modes (k)
-  Eigen::MatrixXd F;                 ///< (2n×nb) force input per plane: ki·e_j (N/A)
-  Eigen::MatrixXd Cq;                ///< (ns×2n) sensor map per plane: e_jᵀ
+  Eigen::SparseMatrix<double> M;   ///< mass, (2n×2n), same both planes
+  Eigen::SparseMatrix<double> K0;  ///< shaft stiffness, (2n×2n)
+  Eigen::SparseMatrix<double> Kh;  ///< K0 − AMB negative stiffness, horizontal
+  Eigen::SparseMatrix<double> Kv;  ///< K0 − AMB negative stiffness, vertical
+  Eigen::SparseMatrix<double> Jp;  ///< polar inertia / gyroscopic coupling, (2n×2n)
+  Eigen::MatrixXd damping_modes;   ///< Φd (2n×k), mass-normalised flexible modes of (K0, M)
+  Eigen::VectorXd damping_coeffs;  ///< 2 ζ ω_i for those modes (k)
+  Eigen::MatrixXd F;               ///< (2n×nb) force input per plane: ki·e_j (N/A)
+  Eigen::MatrixXd Cq;              ///< (ns×2n) sensor map per plane: e_jᵀ
   /// Ascending free–free ω of (K0, M), rad/s (rigid modes ≈ 0 included). All 2n modes for up to
   /// 200 nodes; the lowest 24 (sparse shift-invert solver) for finer meshes, and then only those
   /// flexible modes are damped.
   Eigen::VectorXd free_free;
-  int unbalance_dof = -1;            ///< 0-based displacement DOF of the unbalance node, or −1
-  Eigen::VectorXd node_positions;    ///< axial node positions x (n), m; node 1 at l_1 / 2
+  int unbalance_dof = -1;          ///< 0-based displacement DOF of the unbalance node, or −1
+  Eigen::VectorXd node_positions;  ///< axial node positions x (n), m; node 1 at l_1 / 2
 
   int num_bearings() const { return static_cast<int>(F.cols()); }
   int num_sensors() const { return static_cast<int>(Cq.rows()); }

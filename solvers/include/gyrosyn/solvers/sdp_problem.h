@@ -25,8 +25,8 @@ struct SdpBlock {
 };
 
 struct SdpProblem {
-  std::string name;        ///< for messages, e.g. the file name
-  Eigen::VectorXd c;       ///< (m) objective
+  std::string name;   ///< for messages, e.g. the file name
+  Eigen::VectorXd c;  ///< (m) objective
   std::vector<SdpBlock> blocks;
 
   int num_vars() const { return static_cast<int>(c.size()); }

@@ -38,10 +38,10 @@ struct SdpProgress {
 };
 
 struct SdpOptions {
-  double tolerance = 1e-8;      ///< relative duality-gap target: gap ≤ tol·max(1, |cᵀx|)
-  int max_iterations = 500;     ///< outer (barrier) or interior-point iterations
-  double time_limit = 0.0;      ///< seconds, 0 = none
-  bool verbose = false;         ///< print the backend's log to stderr
+  double tolerance = 1e-8;   ///< relative duality-gap target: gap ≤ tol·max(1, |cᵀx|)
+  int max_iterations = 500;  ///< outer (barrier) or interior-point iterations
+  double time_limit = 0.0;   ///< seconds, 0 = none
+  bool verbose = false;      ///< print the backend's log to stderr
   const Eigen::VectorXd* warm_start = nullptr;  ///< strictly feasible x to start from, if any
   std::map<std::string, std::string> backend_options;  ///< e.g. Ipopt options "name" → "value"
   std::function<void(const SdpProgress&)> progress;    ///< called once per iteration if set
@@ -58,15 +58,15 @@ struct DimacsErrors {
 
 struct SdpResult {
   SdpStatus status = SdpStatus::kNotRun;
-  std::string backend;         ///< backend name
-  std::string backend_status;  ///< backend's own status text (e.g. Ipopt's, CSDP's return code)
-  std::string message;         ///< human-readable explanation for non-optimal outcomes
-  double objective = 0.0;      ///< cᵀx (SDPA convention)
-  double dual_objective = 0.0; ///< tr(F0 Z) where Z is the dual matrix (NaN if unknown)
-  double duality_gap = 0.0;    ///< absolute gap reported by the method
+  std::string backend;          ///< backend name
+  std::string backend_status;   ///< backend's own status text (e.g. Ipopt's, CSDP's return code)
+  std::string message;          ///< human-readable explanation for non-optimal outcomes
+  double objective = 0.0;       ///< cᵀx (SDPA convention)
+  double dual_objective = 0.0;  ///< tr(F0 Z) where Z is the dual matrix (NaN if unknown)
+  double duality_gap = 0.0;     ///< absolute gap reported by the method
   int iterations = 0;
-  double seconds = 0.0;        ///< wall time of the solve only (no file I/O)
-  Eigen::VectorXd x;           ///< primal variables (m), empty if unknown
+  double seconds = 0.0;            ///< wall time of the solve only (no file I/O)
+  Eigen::VectorXd x;               ///< primal variables (m), empty if unknown
   std::vector<Eigen::MatrixXd> Z;  ///< dual matrices per block (empty if unknown)
   DimacsErrors errors;
   std::string BriefReport() const;

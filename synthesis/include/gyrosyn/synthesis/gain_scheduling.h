@@ -36,8 +36,8 @@ struct Weights {
 };
 
 struct SynthesisOptions {
-  int grid_points = 21;        ///< equally spaced in [0, pmax] inclusive, ≥ 2
-  double rate = 26.1;          ///< ν, bound on |dp/dt|, rad/s², ≥ 0
+  int grid_points = 21;  ///< equally spaced in [0, pmax] inclusive, ≥ 2
+  double rate = 26.1;    ///< ν, bound on |dp/dt|, rad/s², ≥ 0
   LyapunovStructure lyapunov = LyapunovStructure::kAffine;
   GammaMode gamma_mode = GammaMode::kPhysical;
   Weights weights;
@@ -66,13 +66,13 @@ struct LyapunovSolution {
 };
 
 struct SynthesisResult {
-  bool ok = false;                ///< solver reached optimal (or inaccurate but certified) status
+  bool ok = false;  ///< solver reached optimal (or inaccurate but certified) status
   std::string message;
-  double gamma = 0.0;             ///< trace(Z), the guaranteed cost bound
-  solvers::SdpResult solver;      ///< backend result (status, time, iterations, gap)
-  LyapunovSolution solution;      ///< plant coordinates
-  std::vector<double> speeds;     ///< grid p_k
-  std::vector<Eigen::MatrixXd> K; ///< K(p_k), plant coordinates, (nu×n)
+  double gamma = 0.0;              ///< trace(Z), the guaranteed cost bound
+  solvers::SdpResult solver;       ///< backend result (status, time, iterations, gap)
+  LyapunovSolution solution;       ///< plant coordinates
+  std::vector<double> speeds;      ///< grid p_k
+  std::vector<Eigen::MatrixXd> K;  ///< K(p_k), plant coordinates, (nu×n)
 };
 
 /// Builds and solves. `warm_start` (may be null) is a previous solution of a related problem
