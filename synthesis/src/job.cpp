@@ -102,27 +102,6 @@ std::string MethodName(model::ReductionMethod m) {
   }
   return "modal";
 }
-LyapunovStructure LyapunovFromName(const std::string& s) {
-  if (s == "constant") return LyapunovStructure::kConstant;
-  if (s == "paper") return LyapunovStructure::kPaper;
-  return LyapunovStructure::kAffine;
-}
-std::string LyapunovName(LyapunovStructure l) {
-  switch (l) {
-    case LyapunovStructure::kAffine:
-      return "affine";
-    case LyapunovStructure::kConstant:
-      return "constant";
-    case LyapunovStructure::kPaper:
-      return "paper";
-  }
-  return "affine";
-}
-GammaMode GammaFromName(const std::string& s) {
-  return s == "paper" ? GammaMode::kPaper : GammaMode::kPhysical;
-}
-std::string GammaName(GammaMode g) { return g == GammaMode::kPaper ? "paper" : "physical"; }
-
 std::string ResolveRotorPath(const std::string& rotor, const std::string& base_dir) {
   if (rotor.empty()) return rotor;
   fs::path path(rotor);
@@ -267,13 +246,13 @@ std::vector<TableSpec> Tables() {
          [](const json& v, const std::string& w, JobSpec* job) {
            const std::string s = GetString(v, w);
            CheckOneOf(s, kLyapunov, w);
-           job->lyapunov = LyapunovFromName(s);
+           job->lyapunov = ParseLyapunovStructure(s);
          }},
         {"gamma_mode",
          [](const json& v, const std::string& w, JobSpec* job) {
            const std::string s = GetString(v, w);
            CheckOneOf(s, kGammaModes, w);
-           job->gamma_mode = GammaFromName(s);
+           job->gamma_mode = ParseGammaMode(s);
          }},
         {"solver",
          [](const json& v, const std::string& w, JobSpec* job) {
@@ -408,8 +387,8 @@ nlohmann::json JobSpec::ToJson() const {
                   {"sensor_noise", weights.sensor_noise}};
   j["synthesis"] = {{"grid_points", grid_points},
                     {"rate", rate},
-                    {"lyapunov", LyapunovName(lyapunov)},
-                    {"gamma_mode", GammaName(gamma_mode)},
+                    {"lyapunov", ToString(lyapunov)},
+                    {"gamma_mode", ToString(gamma_mode)},
                     {"solver", solver},
                     {"certify", certify}};
   j["simulation"] = {
@@ -495,12 +474,12 @@ void ApplyOverrides(const JobOverrides& o, JobSpec* job) {
   }
   if (o.lyapunov) {
     CheckOneOf(*o.lyapunov, kLyapunov, cl + "--lyapunov");
-    job->lyapunov = LyapunovFromName(*o.lyapunov);
+    job->lyapunov = ParseLyapunovStructure(*o.lyapunov);
     set_origin("synthesis.lyapunov", "--lyapunov");
   }
   if (o.gamma_mode) {
     CheckOneOf(*o.gamma_mode, kGammaModes, cl + "--gamma-mode");
-    job->gamma_mode = GammaFromName(*o.gamma_mode);
+    job->gamma_mode = ParseGammaMode(*o.gamma_mode);
     set_origin("synthesis.gamma_mode", "--gamma-mode");
   }
   if (o.solver) {
