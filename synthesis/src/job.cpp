@@ -385,12 +385,9 @@ nlohmann::json JobSpec::ToJson() const {
                   {"velocity_ref", weights.velocity_ref},
                   {"current_ref", weights.current_ref},
                   {"sensor_noise", weights.sensor_noise}};
-  j["synthesis"] = {{"grid_points", grid_points},
-                    {"rate", rate},
-                    {"lyapunov", ToString(lyapunov)},
-                    {"gamma_mode", ToString(gamma_mode)},
-                    {"solver", solver},
-                    {"certify", certify}};
+  j["synthesis"] = {
+      {"grid_points", grid_points},         {"rate", rate},     {"lyapunov", ToString(lyapunov)},
+      {"gamma_mode", ToString(gamma_mode)}, {"solver", solver}, {"certify", certify}};
   j["simulation"] = {
       {"acceleration", acceleration}, {"controller", controller}, {"current_limit", current_limit}};
   j["tuning"] = {{"algorithm", tuning_algorithm}, {"max_evals", max_evals}};
