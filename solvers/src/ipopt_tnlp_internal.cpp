@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <exception>
 #include <map>
+#include <mutex>
 #include <string>
 
 #include <IpIpoptApplication.hpp>
@@ -235,16 +236,31 @@ std::string ToString(Ipopt::ApplicationReturnStatus status) {
 
 namespace {
 
+/// Ipopt 3.11 with MUMPS (Debian's build) is not thread-safe: two solves in different threads
+/// crash inside MUMPS. Every call into Ipopt (create, initialise, optimise, destroy) holds this
+/// process-wide lock, so concurrent callers (sweeps, the job service) are correct and their Ipopt
+/// solves simply run one at a time. The native backends (newton, fast) need no lock.
+std::mutex& IpoptMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 class IpoptCentering final : public CenteringSolver {
  public:
   IpoptCentering(std::map<std::string, std::string> options, bool verbose)
       : options_(std::move(options)), verbose_(verbose) {}
+  ~IpoptCentering() override {
+    std::lock_guard<std::mutex> lock(IpoptMutex());
+    tnlp_ = nullptr;
+    app_ = nullptr;
+  }
 
   std::string name() const override { return "ipopt"; }
 
   CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
                          double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
                          const std::function<bool(const Eigen::VectorXd&)>& stop) override {
+    std::lock_guard<std::mutex> lock(IpoptMutex());
     CenteringResult result;
     if (!EnsureApplication(&result.message)) {
       result.status = CenteringResult::Status::kFailed;

@@ -19,12 +19,13 @@ bool AlreadyInGrid(double p, const std::vector<double>& grid, double pmax) {
 }  // namespace
 
 CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const SynthesisOptions& opts,
-                                       int max_rounds, const VerificationOptions& vopts) {
+                                       int max_rounds, const VerificationOptions& vopts,
+                                       const LyapunovSolution* warm_start) {
   CertifiedSynthesis out;
   out.options = opts;
   const std::vector<double> dense =
       DenseVerificationSpeeds(plant.pmax, opts.grid_points, vopts.density);
-  out.result = SynthesiseGainScheduled(plant, out.options);
+  out.result = SynthesiseGainScheduled(plant, out.options, warm_start);
   while (true) {
     out.total_seconds += out.result.solver.seconds;
     out.total_iterations += out.result.solver.iterations;

@@ -174,6 +174,8 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
 
   solvers::SdpOptions sdp_options;
   if (warm) sdp_options.warm_start = &start;
+  sdp_options.progress = opts.progress;
+  sdp_options.cancel = opts.cancel;
   if (opts.solver == "fast") {
     // The structured barrier through the native Newton centring.
     auto centering = solvers::MakeNewtonCentering();

@@ -247,7 +247,10 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                  {"status", t.solver.status},
                  {"seconds", t.solver.seconds},
                  {"iterations", t.solver.iterations},
-                 {"duality_gap", t.solver.duality_gap}};
+                 {"duality_gap", t.solver.duality_gap},
+                 {"solves", t.solver.solves},
+                 {"total_seconds", t.solver.total_seconds},
+                 {"total_iterations", t.solver.total_iterations}};
   json schedule = json::array();
   for (size_t k = 0; k < t.speeds.size(); ++k) {
     schedule.push_back(
@@ -323,6 +326,14 @@ GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source) 
   t.solver.seconds = Number(solver, "seconds", source, "solver");
   t.solver.iterations = Integer(solver, "iterations", source, "solver");
   t.solver.duality_gap = Number(solver, "duality_gap", source, "solver");
+  // Optional (absent in tables written before they existed): default to the last solve.
+  t.solver.solves = solver.contains("solves") ? Integer(solver, "solves", source, "solver") : 1;
+  t.solver.total_seconds = solver.contains("total_seconds")
+                               ? Number(solver, "total_seconds", source, "solver")
+                               : t.solver.seconds;
+  t.solver.total_iterations = solver.contains("total_iterations")
+                                  ? Integer(solver, "total_iterations", source, "solver")
+                                  : t.solver.iterations;
 
   const json& plant = Member(j, "plant", source);
   t.plant.A0 = Matrix(plant, "A0", source, "plant");

@@ -33,6 +33,11 @@ std::string SynthesisJobOutcome::Summary() const {
       << "  solver " << s.backend << ": " << solvers::ToString(s.status) << ", "
       << Fmt("%.3f", s.seconds) << " s, " << s.iterations << " iterations, gap "
       << Fmt("%.3g", s.duality_gap) << "\n";
+  if (table.solver.solves > 1) {
+    out << "  " << table.solver.solves
+        << " solves in total: " << Fmt("%.3f", table.solver.total_seconds) << " s, "
+        << table.solver.total_iterations << " iterations\n";
+  }
   if (certify_message != "off") out << "  certify: " << certify_message << "\n";
   out << verification.Report();
   return out.str();
@@ -68,16 +73,35 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOption
 
   // --- synthesis ---
   SynthesisOptions used = opts;
+  SynthesisOptions solve_opts = opts;
+  solve_opts.progress = options.progress;
+  solve_opts.cancel = options.cancel;
+  double total_seconds = 0.0;
+  int total_iterations = 0;
+  int solves = 1;
   if (job.certify) {
-    CertifiedSynthesis cert = SynthesiseCertified(out.plant, opts, options.certify_rounds);
+    CertifiedSynthesis cert =
+        SynthesiseCertified(out.plant, solve_opts, options.certify_rounds, {}, options.warm_start);
     out.synthesis = std::move(cert.result);
     used = cert.options;
+    used.progress = nullptr;
+    used.cancel = nullptr;
+    total_seconds = cert.total_seconds;
+    total_iterations = cert.total_iterations;
+    solves = cert.rounds + 1;
     out.certify_message = cert.message;
     log("certify: " + cert.message);
   } else {
-    out.synthesis = SynthesiseGainScheduled(out.plant, opts);
+    out.synthesis = SynthesiseGainScheduled(out.plant, solve_opts, options.warm_start);
+    total_seconds = out.synthesis.solver.seconds;
+    total_iterations = out.synthesis.solver.iterations;
   }
   const SynthesisResult& result = out.synthesis;
+  if (result.solver.status == solvers::SdpStatus::kCancelled) {
+    out.cancelled = true;
+    out.message = "cancelled";
+    return out;
+  }
   if (!result.ok) {
     const auto& s = result.solver;
     out.message = "solver " + s.backend + " status " + solvers::ToString(s.status) +
@@ -122,6 +146,9 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOption
   table.solver.seconds = result.solver.seconds;
   table.solver.iterations = result.solver.iterations;
   table.solver.duality_gap = result.solver.duality_gap;
+  table.solver.solves = solves;
+  table.solver.total_seconds = total_seconds;
+  table.solver.total_iterations = total_iterations;
   table.lq.p = lq.p;
   table.lq.K = lq.K;
   table.lq.L = lq.L;

@@ -44,6 +44,10 @@ struct SynthesisOptions {
   std::string solver = "ipopt";  ///< "ipopt" | "newton" | "csdp" | "sdpa" | "dsdp" | "fast"
   /// Extra synthesis speeds (rad/s) beyond the uniform grid (used by --certify refinement).
   std::vector<double> extra_speeds;
+  /// Run control, not part of the problem: called once per solver iteration (phase, iteration,
+  /// objective, gap) and polled for cancellation (status kCancelled). Passed to the SDP solver.
+  std::function<void(const solvers::SdpProgress&)> progress;
+  const std::atomic<bool>* cancel = nullptr;
   /// Throws std::invalid_argument ("grid_points: must be ≥ 2", ...) when out of range.
   void Validate() const;
 };

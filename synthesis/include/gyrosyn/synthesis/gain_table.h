@@ -35,6 +35,10 @@ struct SolverSummary {
   double seconds = 0.0;
   int iterations = 0;
   double duality_gap = 0.0;
+  /// Over every solve of the job (more than one with --certify refinement rounds).
+  int solves = 1;
+  double total_seconds = 0.0;
+  int total_iterations = 0;
 };
 
 /// What verification found (SPEC §6); filled from VerificationReport::Summary().

@@ -7,6 +7,7 @@
 // file/key/rule. A failed computation is an outcome with ok = false and a message.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 
@@ -26,11 +27,19 @@ struct SynthesisJobOptions {
   std::string export_sdpa;  ///< non-empty: also write the LMIs there (SDPA sparse)
   /// Progress lines ("reduced: 12 states", "solving…"); null = silent.
   std::function<void(const std::string&)> log;
+  /// Per-iteration solver progress (every solve, including certify rounds); null = none.
+  std::function<void(const solvers::SdpProgress&)> progress;
+  /// Polled by the solver; when raised the job ends with ok = false, cancelled = true.
+  const std::atomic<bool>* cancel = nullptr;
+  /// A previous solution for a problem of the same plant size (e.g. the last tuning evaluation);
+  /// used to warm-start the first solve when it is strictly feasible, ignored otherwise.
+  const LyapunovSolution* warm_start = nullptr;
 };
 
 struct SynthesisJobOutcome {
   bool ok = false;
-  std::string message;  ///< why it failed (solver status, Riccati failure …)
+  bool cancelled = false;  ///< ended because options.cancel was raised
+  std::string message;     ///< why it failed (solver status, Riccati failure …)
   model::RotorSpec rotor_spec;
   model::LpvPlant plant;      ///< the reduced plant
   model::LpvPlant full;       ///< the full model (verification, simulation)

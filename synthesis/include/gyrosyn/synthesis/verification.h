@@ -104,7 +104,9 @@ struct CertifiedSynthesis {
   int total_iterations = 0;    ///< solver iterations summed over all solves
   std::string message;         ///< "certified after N refinement rounds" / "limit reached …"
 };
+/// `warm_start` (may be null) starts the first solve, as in SynthesiseGainScheduled.
 CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const SynthesisOptions& opts,
-                                       int max_rounds = 5, const VerificationOptions& vopts = {});
+                                       int max_rounds = 5, const VerificationOptions& vopts = {},
+                                       const LyapunovSolution* warm_start = nullptr);
 
 }  // namespace gyrosyn::synthesis
