@@ -14,3 +14,5 @@ target_include_directories(gyrosyn PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(gyrosyn PRIVATE gyrosyn_synthesis CLI11::CLI11 nlohmann_json::nlohmann_json
                                       tomlplusplus::tomlplusplus)
 set_target_properties(gyrosyn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# gyrosyn serve (cli/command_serve.cpp): HTTP server and its threads.
+target_link_libraries(gyrosyn PRIVATE PkgConfig::HTTPLIB Threads::Threads)
