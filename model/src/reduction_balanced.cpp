@@ -156,35 +156,11 @@ LpvPlant ReduceBalancedPlanes(const RotorModel& rotor, bool coprime, int r) {
       GyroFactor(rotor, full_h.Cz.rightCols(modes), full_v.Cz.rightCols(modes)) * std::sqrt(pmax);
   const ReducedPlane h = ReducePlane(rotor, full_h, 0, coprime, r, Lw);
   const ReducedPlane v = ReducePlane(rotor, full_v, 1, coprime, r, Lw);
-  const int np = 2 * r, nx = 4 * r;
-  const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
-
-  LpvPlant plant;
-  plant.A0 = Eigen::MatrixXd::Zero(nx, nx);
-  plant.A0.topLeftCorner(np, np) = h.A;
-  plant.A0.bottomRightCorner(np, np) = v.A;
-  // Horizontal plane receives +p Jp q̇_v, vertical −p Jp q̇_h (SPEC §2.2).
-  plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
-  plant.A1.topRightCorner(np, np) = h.Bw * v.Cz / pmax;
-  plant.A1.bottomLeftCorner(np, np) = -v.Bw * h.Cz / pmax;
-  plant.B = Eigen::MatrixXd::Zero(nx, 2 * nb);
-  plant.B.topLeftCorner(np, nb) = h.Bu;
-  plant.B.bottomRightCorner(np, nb) = v.Bu;
-  plant.C = Eigen::MatrixXd::Zero(2 * ns, nx);
-  plant.C.topLeftCorner(ns, np) = h.Cy;
-  plant.C.bottomRightCorner(ns, np) = v.Cy;
-  plant.Cv = Eigen::MatrixXd::Zero(2 * ns, nx);
-  plant.Cv.topLeftCorner(ns, np) = h.Cyv;
-  plant.Cv.bottomRightCorner(ns, np) = v.Cyv;
-  plant.Bd = Eigen::MatrixXd::Zero(nx, 2);
-  plant.Bd.col(0).head(np) = h.Bd.col(0);
-  plant.Bd.col(1).tail(np) = v.Bd.col(0);
-  plant.pmax = rotor.spec.max_speed;
-  plant.ki = rotor.bearings.ki;
-  plant.modes_per_plane = r;
-  plant.method = coprime ? "coprime" : "balanced";
-  plant.state_scale = Eigen::VectorXd::Ones(nx);
-  return plant;
+  const PlaneBlocks hb{h.A, h.Bu, h.Cy, h.Cyv, h.Bd.col(0)};
+  const PlaneBlocks vb{v.A, v.Bu, v.Cy, v.Cyv, v.Bd.col(0)};
+  // In the factored gyro units p·Bw Jp Cz = (p / pmax)·B̃w C̃z (file comment).
+  return ConnectPlanes(rotor, hb, vb, h.Bw * v.Cz / pmax, v.Bw * h.Cz / pmax, r,
+                       coprime ? "coprime" : "balanced");
 }
 
 }  // namespace gyrosyn::model::internal

@@ -26,6 +26,19 @@ Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd&
 /// Throws std::invalid_argument unless 1 ≤ r ≤ 2n.
 void CheckModesPerPlane(const RotorModel& rotor, int modes_per_plane);
 
+/// One reduced plane in its own coordinates x_p, gyro channel excluded.
+struct PlaneBlocks {
+  Eigen::MatrixXd A, Bu, Cy, Cyv;  ///< dynamics, current input, sensor position/velocity
+  Eigen::VectorXd bd;              ///< unbalance force input (zero when the rotor has none)
+};
+/// The LPV plant of two reduced planes, x = [x_h; x_v]: A0 = blkdiag(A_h, A_v),
+/// A1 = [[0, gyro_hv], [−gyro_vh, 0]] (the horizontal plane receives +p Jp q̇_v, the vertical
+/// −p Jp q̇_h, SPEC §2.2), block-diagonal B, C, Cv, Bd = [bd_h, bd_v]; pmax, ki, r, method set,
+/// state_scale = 1 (callers with a better scaling overwrite it).
+LpvPlant ConnectPlanes(const RotorModel& rotor, const PlaneBlocks& h, const PlaneBlocks& v,
+                       const Eigen::MatrixXd& gyro_hv, const Eigen::MatrixXd& gyro_vh,
+                       int modes_per_plane, const std::string& method);
+
 /// Per-plane balanced (`coprime` false: AB09MD, unstable part kept) or coprime-factor balanced
 /// (AB09FD) truncation to order 2r per plane, gyro channel kept, exact gyro reconnection.
 LpvPlant ReduceBalancedPlanes(const RotorModel& rotor, bool coprime, int modes_per_plane);

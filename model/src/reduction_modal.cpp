@@ -133,6 +133,38 @@ Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd&
   return W * rotor.damping_coeffs.asDiagonal() * W.transpose();
 }
 
+LpvPlant ConnectPlanes(const RotorModel& rotor, const PlaneBlocks& h, const PlaneBlocks& v,
+                       const Eigen::MatrixXd& gyro_hv, const Eigen::MatrixXd& gyro_vh,
+                       int modes_per_plane, const std::string& method) {
+  const int np = static_cast<int>(h.A.rows()), nx = 2 * np;
+  const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
+  LpvPlant plant;
+  plant.A0 = Eigen::MatrixXd::Zero(nx, nx);
+  plant.A0.topLeftCorner(np, np) = h.A;
+  plant.A0.bottomRightCorner(np, np) = v.A;
+  plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
+  plant.A1.topRightCorner(np, np) = gyro_hv;
+  plant.A1.bottomLeftCorner(np, np) = -gyro_vh;
+  plant.B = Eigen::MatrixXd::Zero(nx, 2 * nb);
+  plant.B.topLeftCorner(np, nb) = h.Bu;
+  plant.B.bottomRightCorner(np, nb) = v.Bu;
+  plant.C = Eigen::MatrixXd::Zero(2 * ns, nx);
+  plant.C.topLeftCorner(ns, np) = h.Cy;
+  plant.C.bottomRightCorner(ns, np) = v.Cy;
+  plant.Cv = Eigen::MatrixXd::Zero(2 * ns, nx);
+  plant.Cv.topLeftCorner(ns, np) = h.Cyv;
+  plant.Cv.bottomRightCorner(ns, np) = v.Cyv;
+  plant.Bd = Eigen::MatrixXd::Zero(nx, 2);
+  plant.Bd.col(0).head(np) = h.bd;
+  plant.Bd.col(1).tail(np) = v.bd;
+  plant.pmax = rotor.spec.max_speed;
+  plant.ki = rotor.bearings.ki;
+  plant.modes_per_plane = modes_per_plane;
+  plant.method = method;
+  plant.state_scale = Eigen::VectorXd::Ones(nx);
+  return plant;
+}
+
 }  // namespace internal
 
 PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes) {
@@ -165,34 +197,14 @@ LpvPlant ReduceModal(const RotorModel& rotor, int r) {
   const PlaneModel h = ModalPlane(rotor, 0, r);
   const PlaneModel v = ModalPlane(rotor, 1, r);
   const int np = 2 * r, nx = 4 * r;
-  const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
-  LpvPlant plant;
-  plant.A0 = Eigen::MatrixXd::Zero(nx, nx);
-  plant.A0.topLeftCorner(np, np) = h.A;
-  plant.A0.bottomRightCorner(np, np) = v.A;
-  // Horizontal plane receives +p Jp q̇_v, vertical −p Jp q̇_h (SPEC §2.2).
+  auto blocks = [&](const PlaneModel& m) {
+    internal::PlaneBlocks b{m.A, m.Bu, m.Cy, m.Cyv, Eigen::VectorXd::Zero(np)};
+    if (rotor.unbalance_dof >= 0) b.bd = m.Bw.col(rotor.unbalance_dof);
+    return b;
+  };
   const Eigen::MatrixXd Jp(rotor.Jp);
-  plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
-  plant.A1.topRightCorner(np, np) = h.Bw * Jp * v.Cz;
-  plant.A1.bottomLeftCorner(np, np) = -v.Bw * Jp * h.Cz;
-  plant.B = Eigen::MatrixXd::Zero(nx, 2 * nb);
-  plant.B.topLeftCorner(np, nb) = h.Bu;
-  plant.B.bottomRightCorner(np, nb) = v.Bu;
-  plant.C = Eigen::MatrixXd::Zero(2 * ns, nx);
-  plant.C.topLeftCorner(ns, np) = h.Cy;
-  plant.C.bottomRightCorner(ns, np) = v.Cy;
-  plant.Cv = Eigen::MatrixXd::Zero(2 * ns, nx);
-  plant.Cv.topLeftCorner(ns, np) = h.Cyv;
-  plant.Cv.bottomRightCorner(ns, np) = v.Cyv;
-  plant.Bd = Eigen::MatrixXd::Zero(nx, 2);
-  if (rotor.unbalance_dof >= 0) {
-    plant.Bd.col(0).head(np) = h.Bw.col(rotor.unbalance_dof);
-    plant.Bd.col(1).tail(np) = v.Bw.col(rotor.unbalance_dof);
-  }
-  plant.pmax = rotor.spec.max_speed;
-  plant.ki = rotor.bearings.ki;
-  plant.modes_per_plane = r;
-  plant.method = "modal";
+  LpvPlant plant = internal::ConnectPlanes(rotor, blocks(h), blocks(v), h.Bw * Jp * v.Cz,
+                                           v.Bw * Jp * h.Cz, r, "modal");
 
   // Modal scaling T = diag(|ω_i| on ξ_i, 1 on ξ̇_i) (SPEC §5); guard against ω ≈ 0.
   plant.state_scale = Eigen::VectorXd::Ones(nx);
