@@ -1,6 +1,7 @@
 // gyrosyn verify: re-runs the SPEC §6 checks from a gains.json file alone.
-// Exit 0 when every check passes, 1 when one fails (LMI violated between grid points, reduced or
-// full closed loop unstable), 2 for an unreadable/corrupt file or a mismatched rotor.
+// Exit 0 when every closed loop is stable (verdict passed, or not_certified: the LMIs fail between
+// grid points — reported, and an exit 1 with --strict), 1 when a reduced or full closed loop is
+// unstable, 2 for an unreadable/corrupt file or a mismatched rotor.
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -23,6 +24,9 @@ class VerifyCommand : public Command {
     sub.add_option("--rotor", rotor_,
                    "Rotor TOML for the full-model check (default: the one named in the file)");
     sub.add_flag("--json", json_, "Print the verification as JSON on stdout");
+    sub.add_flag("--strict", strict_,
+                 "Exit 1 also when the LMIs fail between grid points (verdict not_certified); "
+                 "by default only an unstable closed loop exits 1");
   }
 
   int Run() override {
@@ -54,12 +58,14 @@ class VerifyCommand : public Command {
                 << " states, γ = " << table.gamma << ") against rotor " << spec.name << "\n"
                 << rep.Report();
     }
-    return rep.passed() ? kExitOk : kExitFailed;
+    if (strict_) return rep.passed() ? kExitOk : kExitFailed;
+    return rep.stable() ? kExitOk : kExitFailed;
   }
 
  private:
   std::string gains_, rotor_;
   bool json_ = false;
+  bool strict_ = false;
 };
 
 }  // namespace

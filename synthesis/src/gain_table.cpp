@@ -268,7 +268,8 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                        {"dense_points", v.dense_points},
                        {"lmi_violation_speeds", Numbers(v.lmi_violation_speeds)},
                        {"full_unstable_speeds", Numbers(v.full_unstable_speeds)},
-                       {"certify", v.certify}};
+                       {"certify", v.certify},
+                       {"verdict", v.verdict}};
   j["lq"] = {{"p", t.lq.p},
              {"K", MatrixToJson(t.lq.K)},
              {"L", MatrixToJson(t.lq.L)},

@@ -159,6 +159,7 @@ VerificationSummary VerificationReport::Summary() const {
   s.dense_points = static_cast<int>(points.size());
   s.lmi_violation_speeds = lmi_violation_speeds;
   s.full_unstable_speeds = full_unstable_speeds;
+  s.verdict = verdict();
   return s;
 }
 
@@ -193,13 +194,29 @@ std::string VerificationReport::Report() const {
     s << "  WARNING: the conventional LQ controller destabilises the full model at p = "
       << SpeedList(lq_unstable_speeds) << " rad/s.\n";
   }
-  s << "  verdict: " << (passed() ? "PASSED" : "FAILED") << "\n";
+  const std::string v = verdict();
+  if (v == "passed") {
+    s << "  verdict: PASSED (LMIs hold on the dense grid, every closed loop is stable)\n";
+  } else if (v == "not_certified") {
+    s << "  verdict: NOT CERTIFIED — every closed loop is stable, but the LMIs fail between\n"
+      << "  the synthesis grid points (min eigenvalue " << Sci(lmi_min_eig) << "), so γ is\n"
+      << "  guaranteed only for the grid speeds. `gyrosyn synth --certify` adds speeds until the\n"
+      << "  dense check passes.\n";
+  } else {
+    s << "  verdict: FAILED (a closed loop is unstable)\n";
+  }
   return s.str();
+}
+
+std::string VerificationReport::verdict() const {
+  if (!stable()) return "failed";
+  return lmi_ok ? "passed" : "not_certified";
 }
 
 nlohmann::json VerificationReport::ToJson() const {
   nlohmann::json j;
   j["passed"] = passed();
+  j["verdict"] = verdict();
   j["dense_points"] = points.size();
   j["lmi_min_eig"] = lmi_min_eig;
   j["lmi_ok"] = lmi_ok;

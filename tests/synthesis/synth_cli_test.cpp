@@ -163,8 +163,14 @@ TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
 
   // verify re-runs from the file alone and agrees with what synth stored.
   const RunResult v = RunGyrosyn("verify --gains '" + (dir / "gains.json").string() + "' --json");
-  EXPECT_EQ(v.code, full_stable && j["verification"]["lmi_ok"].get<bool>() ? 0 : 1) << v.output;
+  const bool lmi_ok = j["verification"]["lmi_ok"].get<bool>();
+  EXPECT_EQ(v.code, full_stable ? 0 : 1) << v.output;
   const json vj = json::parse(v.output);
+  EXPECT_EQ(vj["verdict"], !full_stable ? "failed" : (lmi_ok ? "passed" : "not_certified"));
+  // --strict also fails on LMI violations between grid points.
+  const RunResult strict =
+      RunGyrosyn("verify --strict --gains '" + (dir / "gains.json").string() + "' --json");
+  EXPECT_EQ(strict.code, full_stable && lmi_ok ? 0 : 1) << strict.output;
   EXPECT_EQ(vj["full_stable"], full_stable);
   EXPECT_NEAR(vj["reduced_max_real"].get<double>(),
               j["verification"]["reduced_max_real"].get<double>(), 1e-9);

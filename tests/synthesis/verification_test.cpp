@@ -202,5 +202,32 @@ TEST(VerificationTest, CertifyEndsCertifiedOrAtTheLimitAndSaysWhich) {
   EXPECT_EQ(cert.rounds == 0, cert.added_speeds.empty());
 }
 
+// The three verdicts: stability decides failed; LMI violations between grid points with every
+// loop stable are "not certified", not a failure.
+TEST(VerificationTest, VerdictSeparatesInstabilityFromLmiViolationsBetweenGridPoints) {
+  VerificationReport rep;
+  rep.lmi_ok = true;
+  rep.reduced_stable = true;
+  rep.full_checked = true;
+  rep.full_stable = true;
+  EXPECT_EQ(rep.verdict(), "passed");
+  EXPECT_THAT(rep.Report(), HasSubstr("verdict: PASSED"));
+  rep.lmi_ok = false;
+  rep.lmi_min_eig = -4.8e-6;
+  rep.lmi_violation_speeds = {557.7};
+  EXPECT_FALSE(rep.passed());
+  EXPECT_TRUE(rep.stable());
+  EXPECT_EQ(rep.verdict(), "not_certified");
+  EXPECT_THAT(rep.Report(), HasSubstr("NOT CERTIFIED"));
+  EXPECT_THAT(rep.Report(), HasSubstr("--certify"));
+  EXPECT_EQ(rep.ToJson()["verdict"], "not_certified");
+  rep.full_stable = false;
+  EXPECT_EQ(rep.verdict(), "failed");
+  rep.full_stable = true;
+  rep.reduced_stable = false;
+  EXPECT_EQ(rep.verdict(), "failed");
+  EXPECT_THAT(rep.Report(), HasSubstr("verdict: FAILED"));
+}
+
 }  // namespace
 }  // namespace gyrosyn::synthesis

@@ -54,6 +54,7 @@ struct VerificationSummary {
   std::vector<double> lmi_violation_speeds;  ///< rad/s
   std::vector<double> full_unstable_speeds;  ///< rad/s, spillover
   std::string certify = "off";  ///< "off" | "certified after N rounds" | "limit reached …"
+  std::string verdict;          ///< VerificationReport::verdict(): passed | not_certified | failed
 };
 
 /// The conventional controller (SPEC §6): LTI, designed at p, observer model frozen at A(p).

@@ -79,6 +79,12 @@ struct VerificationReport {
 
   /// Everything passed that was checked (LMIs, reduced and full closed loop).
   bool passed() const { return lmi_ok && reduced_stable && (!full_checked || full_stable); }
+  /// Every closed loop checked is stable (the LMIs may still fail between grid points).
+  bool stable() const { return reduced_stable && (!full_checked || full_stable); }
+  /// "passed" (everything holds), "not_certified" (closed loops stable, but the gridded LMIs
+  /// fail between grid points, so γ is guaranteed only for the synthesis grid; --certify
+  /// refines the grid), "failed" (a closed loop is unstable).
+  std::string verdict() const;
   VerificationSummary Summary() const;
   /// Human-readable verdict; spillover is printed as a loud WARNING block.
   std::string Report() const;
