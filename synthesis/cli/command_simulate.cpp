@@ -417,8 +417,7 @@ class SimulateCommand : public Command {
           << ") with lines lw 1.5 lc rgb '" << colours[k % 2] << "' title '" << name << "'";
     }
     if (!any) {  // no steady state anywhere: say so instead of an empty (failing) plot
-      const std::string none =
-          "plot NaN title 'no steady state: frozen loop unstable at every speed'";
+      const std::string none = "NaN title 'no steady state: frozen loop unstable at every speed'";
       disp.str(none);
       cur.str(none);
       s << "set yrange [0.001:1]\n";

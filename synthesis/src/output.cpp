@@ -178,6 +178,7 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
   }
   const std::string tmp_png = TempPathFor(png_path) + ".png";
   const std::string tmp_script = TempPathFor(png_path) + ".gp";
+  const std::string tmp_log = TempPathFor(png_path) + ".log";
   {
     std::ofstream out(tmp_script);
     if (!out) return fail("cannot write gnuplot script '" + tmp_script + "'");
@@ -188,11 +189,11 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
   const pid_t pid = ::fork();
   if (pid < 0) return fail("fork failed");
   if (pid == 0) {
-    // Child: silence gnuplot's warnings on stdout/stderr unless something breaks.
-    std::FILE* devnull = std::fopen("/dev/null", "w");
-    if (devnull) {
-      ::dup2(fileno(devnull), STDOUT_FILENO);
-      ::dup2(fileno(devnull), STDERR_FILENO);
+    // Child: gnuplot's messages go to a log that is shown only when something breaks.
+    std::FILE* log = std::fopen(tmp_log.c_str(), "w");
+    if (log) {
+      ::dup2(fileno(log), STDOUT_FILENO);
+      ::dup2(fileno(log), STDERR_FILENO);
     }
     ::execlp("gnuplot", "gnuplot", tmp_script.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
@@ -201,10 +202,21 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
   ::waitpid(pid, &status, 0);
   std::error_code ec;
   fs::remove(tmp_script, ec);
+  std::string messages;
+  {
+    std::ifstream in(tmp_log);
+    std::string line, last;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line.find_first_not_of(" ^") != std::string::npos) last = line;
+    }
+    messages = last;
+  }
+  fs::remove(tmp_log, ec);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(tmp_png)) {
     fs::remove(tmp_png, ec);
     if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return fail("gnuplot not found on PATH");
-    return fail("gnuplot failed on the plot script for '" + png_path + "'");
+    return fail("gnuplot failed on the plot script for '" + png_path + "'" +
+                (messages.empty() ? std::string() : ": " + messages));
   }
   try {
     CommitTemp(tmp_png, png_path);

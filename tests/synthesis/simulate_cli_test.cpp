@@ -122,6 +122,10 @@ TEST(SimulateCli, SingleControllerAndDivergenceIsAResult) {
   EXPECT_GT(gs["diverged_time"].get<double>(), 0.0);
   EXPECT_FALSE(gs["frozen"]["all_stable"].get<bool>());
   EXPECT_NE(r.out.find("diverged at t = "), std::string::npos) << r.out;
+  // No steady state anywhere: the plots still render (saying so), nothing is left out.
+  EXPECT_TRUE(j["plot_warnings"].empty()) << j["plot_warnings"].dump();
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "unbalance_response.png"));
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "runup.png"));
 
   const CliRun strict = Gyrosyn(base + " --require-stable", dir);
   EXPECT_EQ(strict.code, 1) << strict.out << strict.err;
