@@ -220,6 +220,16 @@ TEST(SynthCliTest, CertifyAndOutputGridAreReported) {
   EXPECT_EQ(j["schedule"].size(), 7u);
   EXPECT_GE(j["grid"].size(), 3u);
   EXPECT_EQ(j["synthesis"]["extra_speeds"].size() + 3, j["grid"].size());
+  // Solver totals cover every solve: one per refinement round plus the first.
+  const json& solver = j["solver"];
+  const int solves = solver["solves"];
+  EXPECT_GE(solves, 1);
+  EXPECT_EQ(solves > 1, j["synthesis"]["extra_speeds"].size() > 0);
+  EXPECT_GE(solver["total_iterations"].get<int>(), solver["iterations"].get<int>());
+  EXPECT_GE(solver["total_seconds"].get<double>(), solver["seconds"].get<double>());
+  if (solves > 1) {
+    EXPECT_GT(solver["total_iterations"].get<int>(), solver["iterations"].get<int>());
+  }
   fs::remove_all(dir);
 }
 
