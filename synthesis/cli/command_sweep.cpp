@@ -2,6 +2,7 @@
 // structures (issue 6, SPEC §8), on a thread pool, shardable for clusters, with a merge step and a
 // baseline comparison for CI. See synthesis/sweep.h for the case order and the CSV, docs/sweep.md
 // for users.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -61,7 +62,7 @@ class SweepCommand : public Command {
   void Configure(CLI::App& sub) override {
     sub.footer(
         "Every case is one synthesis job (as `gyrosyn synth`) on the base job (--job/--rotor and "
-        "the flags below) with r, method, grid and structure replaced. Cases are numbered "
+        "the flags above) with r, method, grid and structure replaced. Cases are numbered "
         "orders × methods × grids × structures (orders outermost); the CSV has one row per case "
         "in that order. Exit 0: all cases ran (and match --baseline); 1: a case failed or the "
         "baseline differs; 2: bad input.\n"
@@ -157,7 +158,8 @@ class SweepCommand : public Command {
       Usage("--jobs", "must be an integer ≥ 1, got " + std::to_string(jobs_));
     }
     const int hw = static_cast<int>(std::thread::hardware_concurrency());
-    const int threads = jobs_opt_->count() ? jobs_ : (hw > 0 ? hw : 1);
+    const int threads =
+        std::max(1, std::min<int>(jobs_opt_->count() ? jobs_ : (hw > 0 ? hw : 1), cases.size()));
 
     // --- run ---
     auto count = [](size_t n, const std::string& what) {
@@ -211,7 +213,8 @@ class SweepCommand : public Command {
   int Finish(const std::vector<SweepRow>& rows, const std::vector<SweepRow>& baseline,
              const std::vector<std::string>& ignore_missing) {
     WriteFileAtomic(out_, FormatSweepCsv(rows));
-    std::cerr << "gyrosyn sweep: wrote " << out_ << " (" << rows.size() << " rows)\n";
+    std::cerr << "gyrosyn sweep: wrote " << out_ << " (" << rows.size()
+              << (rows.size() == 1 ? " row" : " rows") << ")\n";
     if (!no_png_) {
       const std::string png = png_.empty() ? PngPathFor(out_) : png_;
       std::string error;

@@ -139,7 +139,9 @@ TEST(SweepShardTest, ShardsPartitionTheCasesRoundRobin) {
       for (size_t j = 0; j < part.size(); ++j) {
         ++seen[part[j].index];
         EXPECT_EQ(part[j].index % k, i - 1);
-        if (j > 0) EXPECT_LT(part[j - 1].index, part[j].index);  // case order kept
+        if (j > 0) {
+          EXPECT_LT(part[j - 1].index, part[j].index);  // case order kept
+        }
       }
       // Balanced: sizes differ by at most one.
       EXPECT_LE(std::abs(static_cast<int>(part.size()) * k - static_cast<int>(all.size())), k);
