@@ -498,10 +498,10 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
   queue_.push_back(id);
   out.accepted = true;
   out.id = id;
+  Log("job " + id + ": queued (rotor " + rotor.source + ")");
   lock.unlock();
   work_cv_.notify_one();
   state_cv_.notify_all();
-  Log("job " + id + ": queued (rotor " + rotor.source + ")");
   return out;
 }
 
@@ -684,7 +684,8 @@ void JobService::Execute(const std::string& id) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     cancelled = e->cancel_requested;
-    interrupted = !cancelled && shutting_down_ && (outcome.cancelled || e->cancel.load());
+    // Only Shutdown() raises the flag without a client's request.
+    interrupted = !cancelled && outcome.cancelled;
   }
   if (!cancelled && !interrupted && failure.empty()) {
     {
