@@ -197,6 +197,55 @@ TEST(SweepCliTest, OutputIsIndependentOfTheThreadCount) {
   fs::remove_all(dir);
 }
 
+// Ipopt (serialised process-wide because Ipopt 3.11/MUMPS is not thread-safe) under the pool: no
+// crash, and the same γ for one and three threads.
+TEST(SweepCliTest, IpoptSweepIsIndependentOfTheThreadCount) {
+  const fs::path dir = TempDir("ipopt_threads");
+  const std::string args =
+      "sweep --orders 1,2 --methods modal,coprime --grids 3 --solver ipopt "
+      "--no-png";
+  const auto one = RunGyrosyn(args + " --jobs 1 --out '" + (dir / "one.csv").string() + "'");
+  ASSERT_EQ(one.code, 0) << one.output;
+  const auto three = RunGyrosyn(args + " --jobs 3 --out '" + (dir / "three.csv").string() + "'");
+  ASSERT_EQ(three.code, 0) << three.output;
+  EXPECT_THAT(three.output, HasSubstr("solver ipopt, 3 threads"));
+  EXPECT_EQ(WithoutTiming(Read(dir / "one.csv")), WithoutTiming(Read(dir / "three.csv")));
+  EXPECT_THAT(Read(dir / "one.csv"), HasSubstr(",ipopt,optimal,"));
+  fs::remove_all(dir);
+}
+
+// The base job: its grid, rate and solver are used (the sweep's own default solver `fast` only
+// applies when the job does not name one); a bad job file is exit 2 naming file and key.
+TEST(SweepCliTest, BaseJobFileSetsTheDefaults) {
+  const fs::path dir = TempDir("job");
+  Write(dir / "job.toml", "[synthesis]\ngrid_points = 3\nrate = 10.0\nsolver = \"newton\"\n");
+  const auto r =
+      RunGyrosyn("sweep --job '" + (dir / "job.toml").string() +
+                 "' --orders 1 --methods modal --no-png --out '" + (dir / "s.csv").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string csv = Read(dir / "s.csv");
+  const auto row = Split(Lines(csv).at(1));
+  EXPECT_EQ(row[Column(csv, "grid")], "3");
+  EXPECT_EQ(row[Column(csv, "rate")], "10");
+  EXPECT_EQ(row[Column(csv, "solver")], "newton");
+  // Flags override the job.
+  const auto flag = RunGyrosyn("sweep --job '" + (dir / "job.toml").string() +
+                               "' --orders 1 --methods modal --grids 4 --solver fast --no-png "
+                               "--out '" +
+                               (dir / "f.csv").string() + "'");
+  ASSERT_EQ(flag.code, 0) << flag.output;
+  const std::string fcsv = Read(dir / "f.csv");
+  EXPECT_EQ(Split(Lines(fcsv).at(1))[Column(fcsv, "grid")], "4");
+  EXPECT_EQ(Split(Lines(fcsv).at(1))[Column(fcsv, "solver")], "fast");
+  Write(dir / "bad.toml", "[synthesis]\ngrid_pints = 3\n");
+  const auto bad = RunGyrosyn("sweep --job '" + (dir / "bad.toml").string() +
+                              "' --orders 1 --out '" + (dir / "b.csv").string() + "'");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr("bad.toml:2"));
+  EXPECT_FALSE(fs::exists(dir / "b.csv"));
+  fs::remove_all(dir);
+}
+
 TEST(SweepCliTest, ShardsMergeToTheUnshardedSweep) {
   const fs::path dir = TempDir("shards");
   auto path = [&](const std::string& name) { return "'" + (dir / name).string() + "'"; };
