@@ -1,6 +1,9 @@
 #include "gyrosyn/synthesis/job.h"
 
+#include <cassert>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -29,6 +32,8 @@ const std::vector<std::string> kLyapunov = {"affine", "constant", "paper"};
 const std::vector<std::string> kGammaModes = {"physical", "paper"};
 const std::vector<std::string> kControllers = {"gs", "lq", "both"};
 const std::vector<std::string> kAlgorithms = {"bobyqa", "cobyla", "sbplx", "neldermead"};
+const std::vector<std::string> kObjectives = {"response", "gamma"};
+constexpr int kMaxResponsePoints = 100001;
 
 std::vector<std::string> SolverNames() {
   std::vector<std::string> names = solvers::SdpSolverNames();
@@ -187,6 +192,35 @@ bool GetBool(const json& v, const std::string& where) {
   return v.get<bool>();
 }
 
+// [tuning] bounds of one weight: an array [lower, upper] of two finite numbers, 0 < lower < upper.
+WeightBounds GetBounds(const json& v, const std::string& where) {
+  const std::string rule = "must be an array [lower, upper] of two numbers with 0 < lower < upper";
+  if (!v.is_array() || v.size() != 2) {
+    Fail(where,
+         rule + ", got " +
+             (v.is_array() ? "an array of " + std::to_string(v.size()) + " values" : TypeName(v)));
+  }
+  for (const auto& x : v) {
+    if (!x.is_number()) Fail(where, rule + ", got an element that is " + TypeName(x));
+  }
+  WeightBounds b{v[0].get<double>(), v[1].get<double>()};
+  if (!std::isfinite(b.lower) || !std::isfinite(b.upper) || b.lower <= 0.0 || b.upper <= 0.0) {
+    Fail(where, rule + ": both bounds must be finite and > 0, got [" + Num(b.lower) + ", " +
+                    Num(b.upper) + "]");
+  }
+  if (!(b.lower < b.upper)) {
+    Fail(where, rule + ": lower must be < upper, got [" + Num(b.lower) + ", " + Num(b.upper) + "]");
+  }
+  return b;
+}
+
+void CheckResponsePoints(long long v, const std::string& where) {
+  if (v < 2 || v > kMaxResponsePoints) {
+    Fail(where, "must be an integer ≥ 2 (and ≤ " + std::to_string(kMaxResponsePoints) + "), got " +
+                    std::to_string(v));
+  }
+}
+
 using KeyHandler = std::function<void(const json& value, const std::string& where, JobSpec* job)>;
 
 struct TableSpec {
@@ -288,8 +322,63 @@ std::vector<TableSpec> Tables() {
            const long long n = GetInteger(v, w, "must be an integer ≥ 1");
            CheckPositiveInt(n, w);
            job->max_evals = static_cast<int>(n);
-         }}}},
+         }},
+        {"objective",
+         [](const json& v, const std::string& w, JobSpec* job) {
+           job->tuning_objective = GetString(v, w);
+           CheckOneOf(job->tuning_objective, kObjectives, w);
+         }},
+        {"stability_margin",
+         [](const json& v, const std::string& w, JobSpec* job) {
+           job->stability_margin = GetNumber(v, w);
+           CheckNonNegative(job->stability_margin, w);
+         }},
+        {"current_limit",
+         [](const json& v, const std::string& w, JobSpec* job) {
+           job->tuning_current_limit = GetNumber(v, w);
+           CheckNonNegative(job->tuning_current_limit, w);
+         }},
+        {"response_points",
+         [](const json& v, const std::string& w, JobSpec* job) {
+           const long long n = GetInteger(v, w, "must be an integer ≥ 2");
+           CheckResponsePoints(n, w);
+           job->response_points = static_cast<int>(n);
+         }},
+        {"displacement_ref",
+         [](const json& v, const std::string& w, JobSpec* job) {
+           job->tuning_bounds.displacement_ref = GetBounds(v, w);
+         }},
+        {"velocity_ref", [](const json& v, const std::string& w,
+                            JobSpec* job) { job->tuning_bounds.velocity_ref = GetBounds(v, w); }},
+        {"current_ref", [](const json& v, const std::string& w,
+                           JobSpec* job) { job->tuning_bounds.current_ref = GetBounds(v, w); }},
+        {"sensor_noise", [](const json& v, const std::string& w,
+                            JobSpec* job) { job->tuning_bounds.sensor_noise = GetBounds(v, w); }}}},
   };
+}
+
+// The [weights] start value of every bounded weight must lie inside its [tuning] bounds (checked
+// once the whole document is read: the two tables may come in any order).
+void CheckStartInsideBounds(const JobSpec& job) {
+  const struct {
+    const char* name;
+    const std::optional<WeightBounds>& bounds;
+    double start;
+  } items[] = {
+      {"displacement_ref", job.tuning_bounds.displacement_ref, job.weights.displacement_ref},
+      {"velocity_ref", job.tuning_bounds.velocity_ref, job.weights.velocity_ref},
+      {"current_ref", job.tuning_bounds.current_ref, job.weights.current_ref},
+      {"sensor_noise", job.tuning_bounds.sensor_noise, job.weights.sensor_noise}};
+  for (const auto& item : items) {
+    if (!item.bounds) continue;
+    const std::string name = item.name;
+    if (item.start < item.bounds->lower || item.start > item.bounds->upper) {
+      Fail(job.Origin("tuning." + name), "the start value weights." + name + " = " +
+                                             Num(item.start) + " must lie inside the bounds [" +
+                                             Num(item.bounds->lower) + ", " +
+                                             Num(item.bounds->upper) + "]");
+    }
+  }
 }
 
 JobSpec ParseDocument(const Document& doc, const std::string& base_dir) {
@@ -335,6 +424,7 @@ JobSpec ParseDocument(const Document& doc, const std::string& base_dir) {
       job.origins[dotted] = doc.Where(dotted);
     }
   }
+  CheckStartInsideBounds(job);
   return job;
 }
 
@@ -390,8 +480,66 @@ nlohmann::json JobSpec::ToJson() const {
       {"gamma_mode", ToString(gamma_mode)}, {"solver", solver}, {"certify", certify}};
   j["simulation"] = {
       {"acceleration", acceleration}, {"controller", controller}, {"current_limit", current_limit}};
-  j["tuning"] = {{"algorithm", tuning_algorithm}, {"max_evals", max_evals}};
+  j["tuning"] = {{"algorithm", tuning_algorithm},         {"max_evals", max_evals},
+                 {"objective", tuning_objective},         {"stability_margin", stability_margin},
+                 {"current_limit", tuning_current_limit}, {"response_points", response_points}};
+  const std::pair<const char*, const std::optional<WeightBounds>*> bounds[] = {
+      {"displacement_ref", &tuning_bounds.displacement_ref},
+      {"velocity_ref", &tuning_bounds.velocity_ref},
+      {"current_ref", &tuning_bounds.current_ref},
+      {"sensor_noise", &tuning_bounds.sensor_noise}};
+  for (const auto& [name, b] : bounds) {
+    if (*b) j["tuning"][name] = {(*b)->lower, (*b)->upper};
+  }
   return j;
+}
+
+namespace {
+
+// The shortest decimal form (≤ 17 digits) that reads back as exactly `x`.
+std::string ShortestRoundTrip(double x) {
+  for (int digits = 1; digits <= 17; ++digits) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    if (std::strtod(buf, nullptr) == x) return buf;
+  }
+  return Num(x);
+}
+
+// One TOML value of a job's JSON form (scalars, strings and arrays of numbers only).
+std::string TomlValue(const json& v) {
+  if (v.is_string()) return json(v.get<std::string>()).dump();  // JSON escapes are valid TOML
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number_integer() || v.is_number_unsigned()) return std::to_string(v.get<long long>());
+  if (v.is_number_float()) {
+    std::string s = ShortestRoundTrip(v.get<double>());
+    // TOML floats need a fraction or exponent; "1" would read back as an integer.
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    return s;
+  }
+  if (v.is_array()) {
+    std::string out = "[";
+    for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + TomlValue(v[i]);
+    return out + "]";
+  }
+  assert(false && "job JSON holds only scalars, strings and arrays at table level");
+  return "";
+}
+
+}  // namespace
+
+std::string JobSpec::ToToml() const {
+  const json j = ToJson();
+  std::string out;
+  for (const auto& [key, value] : j.items()) {
+    if (!value.is_object()) out += key + " = " + TomlValue(value) + "\n";
+  }
+  for (const auto& [table, keys] : j.items()) {
+    if (!keys.is_object()) continue;
+    out += "\n[" + table + "]\n";
+    for (const auto& [key, value] : keys.items()) out += key + " = " + TomlValue(value) + "\n";
+  }
+  return out;
 }
 
 JobSpec ParseJobToml(std::string_view text, const std::string& source,
@@ -507,6 +655,26 @@ void ApplyOverrides(const JobOverrides& o, JobSpec* job) {
     CheckPositiveInt(*o.max_evals, cl + "--max-evals");
     job->max_evals = *o.max_evals;
     set_origin("tuning.max_evals", "--max-evals");
+  }
+  if (o.tuning_objective) {
+    CheckOneOf(*o.tuning_objective, kObjectives, cl + "--objective");
+    job->tuning_objective = *o.tuning_objective;
+    set_origin("tuning.objective", "--objective");
+  }
+  if (o.stability_margin) {
+    CheckNonNegative(*o.stability_margin, cl + "--stability-margin");
+    job->stability_margin = *o.stability_margin;
+    set_origin("tuning.stability_margin", "--stability-margin");
+  }
+  if (o.tuning_current_limit) {
+    CheckNonNegative(*o.tuning_current_limit, cl + "--current-limit");
+    job->tuning_current_limit = *o.tuning_current_limit;
+    set_origin("tuning.current_limit", "--current-limit");
+  }
+  if (o.response_points) {
+    CheckResponsePoints(*o.response_points, cl + "--response-points");
+    job->response_points = *o.response_points;
+    set_origin("tuning.response_points", "--response-points");
   }
 }
 

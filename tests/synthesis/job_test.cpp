@@ -281,5 +281,110 @@ TEST(JobTest, ModesPerPlaneIsCheckedAgainstTheRotor) {
       StartsWith("j.toml:2: key 'reduction.modes_per_plane': must be an integer in [1, 6]"));
 }
 
+// --- [tuning] keys (gyrosyn tune) ---------------------------------------------------------------
+
+constexpr char kTuningJob[] = R"([weights]
+displacement_ref = 2e-4
+current_ref = 0.25
+
+[tuning]
+objective = "gamma"
+stability_margin = 5.0
+current_limit = 0.3
+response_points = 9
+displacement_ref = [1e-5, 1e-3]
+current_ref = [0.1, 1]
+)";
+
+TEST(JobTuningTest, DefaultsAndEveryTuningKeyIsRead) {
+  const JobSpec d = ParseJobToml("", "job.toml");
+  EXPECT_EQ(d.tuning_objective, "response");
+  EXPECT_EQ(d.stability_margin, 1.0);
+  EXPECT_EQ(d.tuning_current_limit, 0.0);
+  EXPECT_EQ(d.response_points, 41);
+  EXPECT_FALSE(d.tuning_bounds.any());
+
+  const JobSpec job = ParseJobToml(kTuningJob, "job.toml");
+  EXPECT_EQ(job.tuning_objective, "gamma");
+  EXPECT_EQ(job.stability_margin, 5.0);
+  EXPECT_EQ(job.tuning_current_limit, 0.3);
+  EXPECT_EQ(job.current_limit, 0.0);  // [simulation] current_limit is a different key
+  EXPECT_EQ(job.response_points, 9);
+  ASSERT_TRUE(job.tuning_bounds.displacement_ref);
+  EXPECT_EQ(job.tuning_bounds.displacement_ref->lower, 1e-5);
+  EXPECT_EQ(job.tuning_bounds.displacement_ref->upper, 1e-3);
+  ASSERT_TRUE(job.tuning_bounds.current_ref);
+  EXPECT_EQ(job.tuning_bounds.current_ref->upper, 1.0);  // an integer bound is accepted
+  EXPECT_FALSE(job.tuning_bounds.velocity_ref);
+  EXPECT_FALSE(job.tuning_bounds.sensor_noise);
+}
+
+TEST(JobTuningTest, TuningKeysRoundTripThroughJsonAndToml) {
+  const JobSpec job = ParseJobToml(kTuningJob, "job.toml");
+  const nlohmann::json j = job.ToJson();
+  EXPECT_EQ(j["tuning"]["displacement_ref"], nlohmann::json::array({1e-5, 1e-3}));
+  EXPECT_FALSE(j["tuning"].contains("velocity_ref"));  // unset bounds are not written
+  EXPECT_EQ(ParseJobJson(j, "j.json").ToJson(), j);
+  EXPECT_EQ(ParseJobToml(job.ToToml(), "t.toml").ToJson(), j);
+  // Every SPEC §9 key, at full precision, through TOML text.
+  JobSpec full = ParseJobToml(kFullJob, "/jobs/j.toml", "/jobs");
+  full.weights.velocity_ref = 0.1 + 1e-16 * 3;  // not representable in a few digits
+  full.rate = 3.0;                              // a whole real must stay a real
+  EXPECT_EQ(ParseJobToml(full.ToToml(), "t.toml").ToJson(), full.ToJson());
+}
+
+TEST(JobTuningTest, BadBoundsNameTheKeyAndRule) {
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [1.0, 0.1]\n"),
+              AllOf(StartsWith("job.toml:2: key 'tuning.current_ref'"),
+                    HasSubstr("lower must be < upper")));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [0.0, 1.0]\n"), HasSubstr("> 0"));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [-1.0, 1.0]\n"), HasSubstr("> 0"));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = 0.5\n"),
+              AllOf(HasSubstr("must be an array [lower, upper]"), HasSubstr("floating-point")));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [0.1, 0.5, 1.0]\n"),
+              HasSubstr("an array of 3 values"));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [0.1, \"1\"]\n"), HasSubstr("a string"));
+  EXPECT_THAT(TomlError("[tuning]\nsensor_noise = [1e-3, inf]\n"), HasSubstr("finite"));
+  // The start ([weights], default 0.5 A) must lie inside, whichever table comes first.
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_ref = [1.0, 2.0]\n"),
+              AllOf(StartsWith("job.toml:2: key 'tuning.current_ref'"),
+                    HasSubstr("start value weights.current_ref = 0.5 must lie inside")));
+  EXPECT_EQ(TomlError("[tuning]\ncurrent_ref = [1.0, 2.0]\n[weights]\ncurrent_ref = 1.5\n"), "");
+  EXPECT_THAT(TomlError("[tuning]\nobjective = \"h2\"\n"),
+              AllOf(HasSubstr("'tuning.objective'"), HasSubstr("'response' or 'gamma'")));
+  EXPECT_THAT(TomlError("[tuning]\nstability_margin = -1\n"), HasSubstr("≥ 0"));
+  EXPECT_THAT(TomlError("[tuning]\ncurrent_limit = -0.1\n"), HasSubstr("≥ 0"));
+  EXPECT_THAT(TomlError("[tuning]\nresponse_points = 1\n"), HasSubstr("≥ 2"));
+  EXPECT_THAT(TomlError("[tuning]\nbounds = 1\n"), HasSubstr("unknown key in [tuning]"));
+}
+
+TEST(JobTuningTest, TuningOverridesAreValidatedNamingTheFlag) {
+  JobSpec job;
+  JobOverrides o;
+  o.tuning_objective = "gamma";
+  o.stability_margin = 2.0;
+  o.tuning_current_limit = 1e-9;
+  o.response_points = 3;
+  ApplyOverrides(o, &job);
+  EXPECT_EQ(job.tuning_objective, "gamma");
+  EXPECT_EQ(job.stability_margin, 2.0);
+  EXPECT_EQ(job.tuning_current_limit, 1e-9);
+  EXPECT_EQ(job.response_points, 3);
+  EXPECT_EQ(job.Origin("tuning.current_limit"), "command line: --current-limit");
+  auto error = [](JobOverrides bad) {
+    JobSpec j;
+    return ErrorOf([&] { ApplyOverrides(bad, &j); });
+  };
+  JobOverrides bad;
+  bad.tuning_objective = "h2";
+  EXPECT_THAT(error(bad), StartsWith("command line: --objective: must be one of"));
+  bad = {};
+  bad.stability_margin = -1.0;
+  EXPECT_THAT(error(bad), StartsWith("command line: --stability-margin: must be a finite"));
+  bad = {};
+  bad.response_points = 1;
+  EXPECT_THAT(error(bad), StartsWith("command line: --response-points: must be an integer ≥ 2"));
+}
+
 }  // namespace
 }  // namespace gyrosyn::synthesis

@@ -7,7 +7,10 @@
 //   [weights]    displacement_ref, velocity_ref, current_ref, sensor_noise
 //   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, certify
 //   [simulation] acceleration, controller, current_limit
-//   [tuning]     algorithm, max_evals
+//   [tuning]     algorithm, max_evals, objective, stability_margin, current_limit,
+//                response_points, and per-weight bounds: displacement_ref = [lo, hi], velocity_ref,
+//                current_ref, sensor_noise (a weight with bounds is tuned, the others stay fixed;
+//                the [weights] value is the start and must lie inside its bounds)
 //
 // Bad input throws std::invalid_argument "FILE:LINE: key 'synthesis.grid_points': must be an
 // integer ≥ 2" (no line for JSON; "command line: --grid: ..." for flags).
@@ -24,6 +27,17 @@
 #include "gyrosyn/synthesis/gain_scheduling.h"
 
 namespace gyrosyn::synthesis {
+
+/// Bounds [lower, upper] of one tuned weight (0 < lower < upper, same unit as the weight).
+struct WeightBounds {
+  double lower = 0.0;
+  double upper = 0.0;
+};
+/// [tuning] bounds per weight; unset = the weight stays fixed during tuning.
+struct TuningBounds {
+  std::optional<WeightBounds> displacement_ref, velocity_ref, current_ref, sensor_noise;
+  bool any() const { return displacement_ref || velocity_ref || current_ref || sensor_noise; }
+};
 
 struct JobSpec {
   std::string source = "<defaults>";  ///< where the job came from, for messages
@@ -51,8 +65,13 @@ struct JobSpec {
   double current_limit = 0.0;       ///< A, 0 = none
 
   // [tuning]
-  std::string tuning_algorithm = "bobyqa";  ///< "bobyqa" | "cobyla" | "sbplx" | "neldermead"
-  int max_evals = 50;                       ///< ≥ 1
+  std::string tuning_algorithm = "bobyqa";    ///< "bobyqa" | "cobyla" | "sbplx" | "neldermead"
+  int max_evals = 50;                         ///< ≥ 1
+  std::string tuning_objective = "response";  ///< "response" | "gamma" (see tuning.h)
+  double stability_margin = 1.0;  ///< s⁻¹, ≥ 0: full-model max Re ≤ −margin at every speed
+  double tuning_current_limit = 0.0;  ///< A, ≥ 0: peak response current limit; 0 = bias current b
+  int response_points = 41;           ///< frozen-response speeds in [0, pmax], ≥ 2
+  TuningBounds tuning_bounds;         ///< tuned weights; none at all = all four, ×/÷ 10 of start
 
   /// Where each given key came from, e.g. "reduction.modes_per_plane" →
   /// "job.toml:4: key 'reduction.modes_per_plane'" or "command line: --modes-per-plane".
@@ -64,6 +83,9 @@ struct JobSpec {
   SynthesisOptions ToSynthesisOptions() const;
   /// As a JSON object with exactly the SPEC §9 keys (round-trips through ParseJobJson).
   nlohmann::json ToJson() const;
+  /// The same keys as a TOML job file (numbers at full precision; round-trips through
+  /// ParseJobToml). `rotor` is written as stored: make it absolute before writing elsewhere.
+  std::string ToToml() const;
 };
 
 /// Parses job TOML text. `source` names the file in messages; relative `rotor` paths are
@@ -95,6 +117,10 @@ struct JobOverrides {
   std::optional<std::string> controller;        ///< --controller
   std::optional<std::string> tuning_algorithm;  ///< --algorithm
   std::optional<int> max_evals;                 ///< --max-evals
+  std::optional<std::string> tuning_objective;  ///< --objective
+  std::optional<double> stability_margin;       ///< --stability-margin
+  std::optional<double> tuning_current_limit;   ///< --current-limit (tune)
+  std::optional<int> response_points;           ///< --response-points
 };
 void ApplyOverrides(const JobOverrides& overrides, JobSpec* job);
 
