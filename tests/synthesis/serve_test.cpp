@@ -1,0 +1,455 @@
+// `gyrosyn serve` end to end (issue 7): the built executable runs as a child process on a free
+// loopback port with a temporary jobs folder; requests go through httplib::Client.
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "gyrosyn/synthesis/job.h"
+#include "gyrosyn/synthesis/pipeline.h"
+
+// Last: <httplib.h> pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
+#include <httplib.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = (fs::temp_directory_path() /
+             ("gyrosyn_serve_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++)))
+                .string();
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// The server as a child process; SIGKILLed and reaped when it goes out of scope, whatever the
+/// test's assertions did.
+class ServerProcess {
+ public:
+  /// Starts `gyrosyn serve --listen 127.0.0.1:0 ARGS…` and reads the port it printed.
+  explicit ServerProcess(const std::vector<std::string>& args, const std::string& log_path) {
+    int out[2];
+    if (::pipe(out) != 0) return;
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::dup2(out[1], STDOUT_FILENO);
+      const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (log >= 0) ::dup2(log, STDERR_FILENO);
+      ::close(out[0]);
+      std::vector<std::string> argv_s = {GYROSYN_EXECUTABLE, "serve", "--listen", "127.0.0.1:0"};
+      argv_s.insert(argv_s.end(), args.begin(), args.end());
+      std::vector<char*> argv;
+      for (auto& a : argv_s) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    ::close(out[1]);
+    out_ = out[0];
+    // "gyrosyn serve: listening on http://127.0.0.1:PORT (…)"
+    std::string line;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (line.find('\n') == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+      pollfd p{out_, POLLIN, 0};
+      if (::poll(&p, 1, 200) <= 0) continue;
+      char buf[256];
+      const ssize_t n = ::read(out_, buf, sizeof buf);
+      if (n <= 0) break;
+      line.append(buf, static_cast<std::size_t>(n));
+    }
+    const auto at = line.find("127.0.0.1:");
+    if (at != std::string::npos) port_ = std::atoi(line.c_str() + at + 10);
+  }
+  ~ServerProcess() { Kill(); }
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  int port() const { return port_; }
+  bool ok() const { return pid_ > 0 && port_ > 0; }
+  std::unique_ptr<httplib::Client> Client() const {
+    auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    c->set_connection_timeout(5, 0);
+    c->set_read_timeout(60, 0);
+    c->set_write_timeout(10, 0);
+    return c;
+  }
+  void Kill() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+      pid_ = -1;
+    }
+    if (out_ >= 0) {
+      ::close(out_);
+      out_ = -1;
+    }
+  }
+  /// SIGTERM and wait for a clean exit; returns the exit status (−1 when it had to be killed).
+  int Terminate() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    Kill();
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int out_ = -1;
+  int port_ = 0;
+};
+
+json SmallJob(int grid = 5, double rate = 26.1) {
+  return json{{"reduction", {{"modes_per_plane", 2}}},
+              {"synthesis", {{"grid_points", grid}, {"rate", rate}, {"solver", "fast"}}}};
+}
+
+json Body(const httplib::Result& r) {
+  if (!r) return json();
+  return json::parse(r->body, nullptr, false);
+}
+
+std::string Submit(httplib::Client& c, const json& job, const httplib::Headers& headers = {}) {
+  auto r = c.Post("/v1/jobs", headers, job.dump(), "application/json");
+  EXPECT_TRUE(r);
+  if (!r) return "";
+  EXPECT_EQ(r->status, 201) << r->body;
+  const json body = Body(r);
+  EXPECT_EQ(body.value("status", ""), "queued");
+  EXPECT_EQ(r->get_header_value("Location"), "/v1/jobs/" + body.value("id", ""));
+  return body.value("id", "");
+}
+
+/// Polls GET /v1/jobs/{id} until `pred(status json)` or the timeout; the last status.
+template <typename Pred>
+json WaitFor(httplib::Client& c, const std::string& id, Pred pred, double timeout_seconds,
+             const httplib::Headers& headers = {}) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_seconds);
+  json last;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto r = c.Get(("/v1/jobs/" + id).c_str(), headers);
+    if (r && r->status == 200) {
+      last = Body(r);
+      if (pred(last)) return last;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << "timed out waiting for job " << id << ": " << last.dump();
+  return last;
+}
+
+bool IsFinal(const json& s) {
+  const std::string st = s.value("status", "");
+  return st == "done" || st == "failed" || st == "cancelled";
+}
+
+double DirectGamma(const json& job) {
+  using namespace gyrosyn::synthesis;
+  const SynthesisJobOutcome out = RunSynthesisJob(ParseJobJson(job, "reference"));
+  EXPECT_TRUE(out.ok) << out.message;
+  return out.table.gamma;
+}
+
+TEST(ServeTest, DefaultJobGivesTheCliGamma) {
+  TempDir dir;
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "1"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  auto health = c->Get("/v1/health");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(Body(health).value("workers", 0), 1);
+
+  const std::string id = Submit(*c, json::object());  // the default job of SPEC §9
+  const json status = WaitFor(*c, id, IsFinal, 300);
+  ASSERT_EQ(status.value("status", ""), "done") << status.dump();
+  EXPECT_EQ(status.at("attempts"), 1);
+  EXPECT_FALSE(status.at("timings").at("finished_at").get<std::string>().empty());
+  auto gains = c->Get(("/v1/jobs/" + id + "/gains.json").c_str());
+  ASSERT_TRUE(gains);
+  ASSERT_EQ(gains->status, 200);
+  EXPECT_EQ(gains->get_header_value("Content-Type"), "application/json");
+  const json g = json::parse(gains->body);
+
+  // The CLI on the same (default) job.
+  const std::string out = dir.path() + "/cli";
+  const std::string cmd = std::string(GYROSYN_EXECUTABLE) + " synth --out " + out + " > " +
+                          dir.path() + "/cli.log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(out + "/gains.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const json cli = json::parse(text.str());
+  EXPECT_EQ(g.at("gamma").get<double>(), cli.at("gamma").get<double>());
+  EXPECT_EQ(status.at("result").at("gamma").get<double>(), cli.at("gamma").get<double>());
+  EXPECT_EQ(g.at("schedule").size(), cli.at("schedule").size());
+
+  for (const std::string name : {"gains.mat", "gains.csv", "gains.h", "report.md", "job.json"}) {
+    auto r = c->Get(("/v1/jobs/" + id + "/" + name).c_str());
+    ASSERT_TRUE(r) << name;
+    EXPECT_EQ(r->status, 200) << name;
+    EXPECT_FALSE(r->body.empty()) << name;
+  }
+  auto list = c->Get("/v1/jobs");
+  ASSERT_TRUE(list);
+  EXPECT_EQ(Body(list).at("jobs").size(), 1u);
+  EXPECT_EQ(server.Terminate(), 0);  // SIGTERM: a clean exit
+}
+
+TEST(ServeTest, FortyConcurrentJobsAllCompleteWithSerialResults) {
+  TempDir dir;
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "2"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  constexpr int kThreads = 4, kPerThread = 10, kVariants = 4;
+  std::vector<double> reference;
+  for (int v = 0; v < kVariants; ++v) reference.push_back(DirectGamma(SmallJob(5, 10.0 + v)));
+
+  std::vector<std::vector<std::pair<std::string, int>>> submitted(kThreads);
+  std::vector<std::thread> clients;
+  for (int t = 0; t < kThreads; ++t) {
+    clients.emplace_back([&, t] {
+      auto c = server.Client();
+      for (int i = 0; i < kPerThread; ++i) {
+        const int v = (t * kPerThread + i) % kVariants;
+        auto r = c->Post("/v1/jobs", SmallJob(5, 10.0 + v).dump(), "application/json");
+        if (r && r->status == 201) submitted[t].push_back({Body(r).value("id", ""), v});
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  auto c = server.Client();
+  std::set<std::string> ids;
+  for (const auto& list : submitted) {
+    for (const auto& [id, v] : list) {
+      ids.insert(id);
+      const json s = WaitFor(*c, id, IsFinal, 120);
+      ASSERT_EQ(s.value("status", ""), "done") << s.dump();
+      EXPECT_EQ(s.at("result").at("gamma").get<double>(), reference[v]) << id;
+      auto g = c->Get(("/v1/jobs/" + id + "/gains.json").c_str());
+      ASSERT_TRUE(g);
+      EXPECT_EQ(json::parse(g->body).at("gamma").get<double>(), reference[v]) << id;
+    }
+  }
+  EXPECT_EQ(ids.size(), static_cast<std::size_t>(kThreads * kPerThread));  // none lost/duplicated
+  auto list = c->Get("/v1/jobs");
+  ASSERT_TRUE(list);
+  std::set<std::string> listed;
+  const json all = Body(list);
+  for (const json& j : all.at("jobs")) listed.insert(j.at("id").get<std::string>());
+  EXPECT_EQ(listed, ids);
+  EXPECT_EQ(Body(c->Get("/v1/health")).value("done", 0), kThreads * kPerThread);
+}
+
+TEST(ServeTest, SigkillMidJobThenRestartAccountsForEveryJob) {
+  TempDir dir;
+  const std::vector<std::string> args = {"--jobs-dir", dir.path() + "/jobs", "--workers", "1"};
+  std::vector<std::string> ids;
+  std::map<std::string, double> done_before;
+  std::string running;
+  {
+    ServerProcess server(args, dir.path() + "/server.log");
+    ASSERT_TRUE(server.ok());
+    auto c = server.Client();
+    ids.push_back(Submit(*c, SmallJob()));
+    WaitFor(*c, ids[0], IsFinal, 60);
+    // A long job (cancelled later), then small ones queued behind it.
+    running = Submit(*c, SmallJob(400));
+    ids.push_back(running);
+    for (int i = 0; i < 3; ++i) ids.push_back(Submit(*c, SmallJob(5 + i)));
+    WaitFor(
+        *c, running, [](const json& s) { return s.at("progress").at("iteration").get<int>() > 0; },
+        120);
+    const json first = Body(c->Get(("/v1/jobs/" + ids[0]).c_str()));
+    ASSERT_EQ(first.value("status", ""), "done");
+    done_before[ids[0]] = first.at("result").at("gamma").get<double>();
+    server.Kill();  // SIGKILL mid-job
+  }
+  ServerProcess server(args, dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  auto list = c->Get("/v1/jobs");
+  ASSERT_TRUE(list);
+  std::vector<std::string> listed;
+  const json all = Body(list);
+  for (const json& j : all.at("jobs")) listed.push_back(j.at("id").get<std::string>());
+  EXPECT_EQ(listed, ids);  // all of them, in submission order
+  // The finished job kept its result; the interrupted one was re-queued and restarted.
+  const json first = Body(c->Get(("/v1/jobs/" + ids[0]).c_str()));
+  EXPECT_EQ(first.value("status", ""), "done");
+  EXPECT_EQ(first.at("result").at("gamma").get<double>(), done_before[ids[0]]);
+  const json again = WaitFor(
+      *c, running, [](const json& s) { return s.value("status", "") == "running"; }, 60);
+  EXPECT_EQ(again.at("attempts"), 2);
+  auto del = c->Delete(("/v1/jobs/" + running).c_str());
+  ASSERT_TRUE(del);
+  EXPECT_EQ(del->status, 200) << del->body;
+  for (std::size_t i = 2; i < ids.size(); ++i) {
+    const json s = WaitFor(*c, ids[i], IsFinal, 60);
+    EXPECT_EQ(s.value("status", ""), "done") << s.dump();
+    EXPECT_EQ(s.at("result").at("gamma").get<double>(), DirectGamma(SmallJob(5 + (i - 2))));
+  }
+}
+
+TEST(ServeTest, BadRequestsGetTheRightStatusAndTheServerKeepsServing) {
+  TempDir dir;
+  const std::string token_file = dir.path() + "/token";
+  std::ofstream(token_file) << "s3cret-token\n";
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "1", "--token-file",
+                        token_file, "--max-body", "4096"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  const httplib::Headers auth = {{"Authorization", "Bearer s3cret-token"}};
+  auto expect = [](const httplib::Result& r, int status, const std::string& message) {
+    ASSERT_TRUE(r) << message;
+    EXPECT_EQ(r->status, status) << r->body;
+    const json body = Body(r);
+    ASSERT_TRUE(body.is_object()) << r->body;
+    EXPECT_THAT(body.value("error", ""), HasSubstr(message));
+  };
+
+  // Token.
+  expect(c->Post("/v1/jobs", SmallJob().dump(), "application/json"), 401, "missing bearer token");
+  expect(c->Get("/v1/jobs", httplib::Headers{{"Authorization", "Bearer wrong"}}), 401,
+         "wrong bearer token");
+  expect(c->Get("/v1/jobs/0123456789abcdef", httplib::Headers{{"Authorization", "s3cret-token"}}),
+         401, "wrong bearer token");
+  auto health = c->Get("/v1/health");  // health needs no token
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+
+  // Job validation: the CLI's messages.
+  expect(c->Post("/v1/jobs", auth, "{\"synthesis\": ", "application/json"), 400,
+         "request body: not valid JSON");
+  expect(c->Post("/v1/jobs", auth, R"({"synthesis": {"grid_points": "five"}})", "application/json"),
+         400, "request body: key 'synthesis.grid_points'");
+  expect(c->Post("/v1/jobs", auth, R"({"synthesis": {"solvr": "fast"}})", "application/json"), 400,
+         "key 'synthesis.solvr'");
+  expect(c->Post("/v1/jobs", auth, "[synthesis]\ngrid_points = 1\n", "application/toml"), 400,
+         "request body:2: key 'synthesis.grid_points'");
+  expect(c->Post("/v1/jobs", auth, R"({"rotor": "../../etc/passwd"})", "application/json"), 400,
+         "request body: key 'rotor'");
+  expect(c->Post("/v1/jobs", auth, std::string(8192, ' ') + "{}", "application/json"), 413,
+         "too large");
+
+  // Ids, artefacts, routes.
+  expect(c->Get("/v1/jobs/0123456789abcdef", auth), 404, "no job 0123456789abcdef");
+  expect(c->Delete("/v1/jobs/0123456789abcdef", auth), 404, "no job");
+  expect(c->Get("/v1/jobs/..", auth), 400, "invalid job id");
+  expect(c->Get("/v1/jobs/..%2F..%2Fetc%2Fpasswd", auth), 404, "no route");
+  expect(c->Get("/v1/jobs/%2e%2e/job.json", auth), 400, "invalid job id");
+  expect(c->Delete("/v1/jobs/ABCDEF0123456789", auth), 400, "invalid job id");
+  expect(c->Get("/v1/nothing-here"), 404, "no route GET /v1/nothing-here");
+
+  const std::string id = Submit(*c, SmallJob(), auth);
+  expect(c->Get(("/v1/jobs/" + id + "/state.json").c_str(), auth), 404, "no artefact");
+  expect(c->Get(("/v1/jobs/" + id + "/rotor.toml").c_str(), auth), 404, "no artefact");
+  expect(c->Get(("/v1/jobs/" + id + "/..%2Fjob.json").c_str(), auth), 404, "no route");
+  expect(c->Get(("/v1/jobs/" + id + "/%2e%2e").c_str(), auth), 404, "no artefact");
+  const json done = WaitFor(*c, id, IsFinal, 60, auth);
+  EXPECT_EQ(done.value("status", ""), "done");
+  expect(c->Delete(("/v1/jobs/" + id).c_str(), auth), 409, "already done");
+
+  // Still serving after all that.
+  auto g = c->Get(("/v1/jobs/" + id + "/gains.json").c_str(), auth);
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->status, 200);
+  EXPECT_EQ(Body(c->Get("/v1/health")).value("status", ""), "ok");
+}
+
+TEST(ServeTest, TomlBodiesAndTheQueueBound) {
+  TempDir dir;
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "1", "--max-queue", "1"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  const std::string id = Submit(*c, SmallJob(400));  // occupies the worker
+  WaitFor(
+      *c, id, [](const json& s) { return s.value("status", "") == "running"; }, 60);
+  auto toml = c->Post("/v1/jobs",
+                      "[reduction]\nmodes_per_plane = 2\n[synthesis]\ngrid_points = 5\n"
+                      "solver = \"fast\"\n",
+                      "application/toml");
+  ASSERT_TRUE(toml);
+  ASSERT_EQ(toml->status, 201) << toml->body;
+  auto full = c->Post("/v1/jobs", SmallJob().dump(), "application/json");
+  ASSERT_TRUE(full);
+  EXPECT_EQ(full->status, 429);
+  EXPECT_THAT(Body(full).value("error", ""), HasSubstr("queue full"));
+  EXPECT_EQ(full->get_header_value("Retry-After"), "1");
+  auto del = c->Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(del);
+  EXPECT_EQ(del->status, 200);
+  const json s = WaitFor(*c, Body(toml).value("id", ""), IsFinal, 60);
+  EXPECT_EQ(s.value("status", ""), "done");
+  EXPECT_EQ(s.at("result").at("gamma").get<double>(), DirectGamma(SmallJob()));
+}
+
+TEST(ServeTest, CancellingALongJobReturnsPromptlyAndLeavesItCancelled) {
+  TempDir dir;
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "1"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  const std::string id = Submit(*c, SmallJob(400));
+  const json running = WaitFor(
+      *c, id, [](const json& s) { return s.at("progress").at("iteration").get<int>() > 0; }, 120);
+  EXPECT_EQ(running.value("status", ""), "running");
+  EXPECT_EQ(running.at("progress").at("stage"), "solving");
+  auto del = c->Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_TRUE(del);
+  EXPECT_EQ(del->status, 200) << del->body;  // 202 would mean it did not stop within --cancel-wait
+  EXPECT_EQ(Body(del).value("status", ""), "cancelled");
+  const json s = Body(c->Get(("/v1/jobs/" + id).c_str()));
+  EXPECT_EQ(s.value("status", ""), "cancelled");
+  EXPECT_THAT(s.value("error", ""), HasSubstr("cancelled by request"));
+  auto g = c->Get(("/v1/jobs/" + id + "/gains.json").c_str());
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->status, 404);
+}
+
+}  // namespace
