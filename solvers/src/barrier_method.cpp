@@ -63,6 +63,8 @@ class PathFollower {
     Eigen::VectorXd x_centred;
     bool last = false;
     int failures = 0;  // centrings that failed (each followed by a shorter step in t)
+    double theta = settings_.predictor_fraction;
+    bool predicted = false;  // *x and t come from the predictor
     while (true) {
       if (options_.cancel && options_.cancel->load()) {
         out.status = PathResult::Status::kCancelled;
@@ -129,6 +131,8 @@ class PathFollower {
             mu = std::max(std::sqrt(t / t_centred), 1.02);
             t = t_centred * mu;
             last = false;
+            predicted = false;
+            theta = std::max(0.5 * theta, 0.25);
             continue;
           }
           if (t_centred > 0.0) {
@@ -166,11 +170,90 @@ class PathFollower {
         mu = std::max(mu * 0.5, settings_.min_mu);
       }
       const double t_final = nu / (eps * std::max(1.0, std::abs(c.dot(*x))));
-      t = last ? t * 2.0 : std::min(t * mu, t_final * (1.0 + 1e-3));
+      if (last) {
+        t *= 2.0;
+        continue;
+      }
+      const double t_cap = t_final * (1.0 + 1e-3);
+      if (settings_.predictor) {
+        // θ adapts to the corrector work the last prediction caused.
+        if (predicted) {
+          if (centred.iterations <= 1) {
+            theta = std::min(1.0 - 0.5 * (1.0 - theta), settings_.max_predictor_fraction);
+          } else if (centred.iterations >= 4) {
+            theta = std::max(theta - 0.5 * (theta - 0.5), 0.5);
+          }
+        }
+        double t_next = 0.0;
+        predicted = Predict(barrier, c, t, std::min(t_cap, t * settings_.max_predictor_mu), theta,
+                            x, &t_next);
+        if (predicted) {
+          t = t_next;
+          if (stop_inside && stop_inside(*x)) {
+            out.status = PathResult::Status::kStopped;
+            return out;
+          }
+          continue;
+        }
+      }
+      t = std::min(t * mu, t_cap);
     }
   }
 
  private:
+  // Predictor along the central path x(μ), μ = 1/t, from the (approximate) centre *x for t:
+  // x(μ⁺) ≈ y − (1 − μ⁺/μ)·t·v with y = x + d (d the Newton step for t, v = H⁻¹c). The step
+  // β = 1 − t/t⁺ is θ times the step to the boundary (and at most 1 − t/t_max). On success *x
+  // is the (strictly feasible) predicted point and *t_next = t⁺ > t; false leaves *x unchanged.
+  bool Predict(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, double t_max, double theta,
+               Eigen::VectorXd* x, double* t_next) {
+    if (!(t_max > t)) return false;
+    Eigen::VectorXd d, v;
+    if (!centering_.LastNewtonSystem(c, &d, &v)) {
+      double phi = 0.0;
+      if (!barrier.Evaluate(*x, 0.0, &phi, &g_, &h_)) return false;
+      g_.noalias() += t * c;
+      if (!internal::SolveEquilibrated(&h_, -g_, &d, &llt_, &scale_)) return false;
+      if (!internal::SolveFactored(h_, llt_, scale_, c, &v)) return false;
+    }
+    double phi = 0.0;
+    Eigen::VectorXd y = *x + d;
+    if (!barrier.Evaluate(y, 0.0, &phi, nullptr, nullptr)) y = *x;
+    const Eigen::VectorXd direction = -t * v;
+    double beta = theta * std::min(MaxStep(barrier, y, direction), 1.0);
+    beta = std::min(beta, 1.0 - t / t_max);
+    for (int k = 0; k < 30 && beta > 1e-3; ++k, beta *= 0.5) {
+      Eigen::VectorXd trial = y + beta * direction;
+      if (barrier.Evaluate(trial, 0.0, &phi, nullptr, nullptr)) {
+        *x = std::move(trial);
+        *t_next = t / (1.0 - beta);
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // sup{β ≥ 0 : F_j(y + β·dir) ≻ 0 for all j} from the eigenvalues of L⁻¹ D_j L⁻ᵀ, where
+  // F_j(y) = L Lᵀ and D_j is the linear part of F_j along dir (+∞ if dir is a recession
+  // direction of every block; 0 if some F_j(y) is not positive definite).
+  static double MaxStep(const LmiBarrier& barrier, const Eigen::VectorXd& y,
+                        const Eigen::VectorXd& dir) {
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(y.size());
+    double step = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < barrier.num_blocks(); ++j) {
+      const Eigen::MatrixXd f = barrier.BlockValue(j, y);
+      Eigen::LLT<Eigen::MatrixXd> llt(f);
+      if (llt.info() != Eigen::Success) return 0.0;
+      Eigen::MatrixXd m = barrier.BlockValue(j, dir) - barrier.BlockValue(j, zero);
+      llt.matrixL().solveInPlace(m);
+      llt.matrixL().solveInPlace(m.transpose());
+      m = 0.5 * (m + m.transpose()).eval();
+      const double lambda = MinEigenvalue(m);
+      if (lambda < 0.0) step = std::min(step, -1.0 / lambda);
+    }
+    return step;
+  }
+
   // t minimising ‖t c + ∇φ‖ in the H⁻¹ norm (the best-centred t for x), kept positive.
   double InitialT(LmiBarrier& barrier, const Eigen::VectorXd& c, const Eigen::VectorXd& x,
                   double nu) const {
@@ -210,6 +293,9 @@ class PathFollower {
   const BarrierSettings& settings_;
   Clock::time_point start_;
   int* iterations_used_;
+  Eigen::VectorXd g_, scale_;  // predictor workspace
+  Eigen::MatrixXd h_;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
 };
 
 // Dual matrices at the (approximate) centre x for parameter t. The Newton step d of
@@ -251,6 +337,16 @@ void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, Sd
         result->Z.push_back(std::move(z));
       }
     }
+  }
+  if (corrected) {
+    // Late on the path the Newton system is ill-conditioned and d may be inaccurate: keep the
+    // corrected Z only if it satisfies tr(L_i Z) = c_i better than S/t does.
+    std::vector<Eigen::MatrixXd> plain(static_cast<size_t>(nb));
+    for (int j = 0; j < nb; ++j) plain[j] = S[j] / t;
+    Eigen::VectorXd r_corrected, r_plain;
+    barrier.Adjoint(result->Z, &r_corrected);
+    barrier.Adjoint(plain, &r_plain);
+    if ((r_corrected - c).norm() > (r_plain - c).norm()) corrected = false;
   }
   if (!corrected) {
     result->Z.clear();
@@ -331,9 +427,36 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     // Stop at a centred point with s < 0, or inside a centring once s < −margin (phase I can
     // be unbounded below; either way the point is well inside the feasible set).
     const double margin = 0.1 * (1.0 + std::abs(y(m)));
-    const PathResult p1 = phase1.Run(
-        shifted, c1, &y, "phase1", [m](const Eigen::VectorXd& z) { return z(m) < 0.0; },
-        [m, margin](const Eigen::VectorXd& z) { return z(m) < -margin; });
+    const auto stop = [m](const Eigen::VectorXd& z) { return z(m) < 0.0; };
+    const auto stop_inside = [m, margin](const Eigen::VectorXd& z) { return z(m) < -margin; };
+    PathResult p1;
+    const double w = settings.phase1_objective_weight;
+    if (w > 0.0 && c.norm() > 0.0) {
+      // First try min s + w·cᵀx/‖c‖ on a small budget: its central path stays near the
+      // objective's instead of running off towards the (box-limited) analytic centre, so
+      // phase II starts close to its own central path. If it does not reach s < 0 (the
+      // weighted optimum may have s > 0), phase I proper continues from where it ended (a
+      // strictly feasible point of the phase-I barrier), or from the start if it failed.
+      Eigen::VectorXd c1w = c1;
+      c1w.head(m) = (w / c.norm()) * c;
+      const Eigen::VectorXd y0 = y;
+      SdpOptions weighted_options = phase1_options;
+      weighted_options.max_iterations =
+          std::min(options.max_iterations, iterations + settings.phase1_weighted_budget);
+      PathFollower weighted(centering, weighted_options, settings, start, &iterations);
+      p1 = weighted.Run(shifted, c1w, &y, "phase1", stop, stop_inside);
+      if (p1.status != PathResult::Status::kStopped &&
+          p1.status != PathResult::Status::kCancelled) {
+        double phi1 = 0.0;
+        if (p1.status == PathResult::Status::kUnbounded ||
+            !shifted.Evaluate(y, 0.0, &phi1, nullptr, nullptr)) {
+          y = y0;
+        }
+        p1 = phase1.Run(shifted, c1, &y, "phase1", stop, stop_inside);
+      }
+    } else {
+      p1 = phase1.Run(shifted, c1, &y, "phase1", stop, stop_inside);
+    }
     if (p1.status == PathResult::Status::kCancelled) {
       return finish(SdpStatus::kCancelled, p1.message, p1.backend_status);
     }
@@ -374,6 +497,14 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
   if (p2.t > 0.0) FillCertificate(barrier, c, p2.t, &result);
   switch (p2.status) {
     case PathResult::Status::kConverged:
+      // "optimal" needs a usable certificate: a dual Z that satisfies tr(L_i Z) = c_i.
+      if (!(result.errors.primal_infeasibility <= 1e-4)) {
+        return finish(SdpStatus::kInaccurate,
+                      "gap target reached but the dual certificate is inaccurate (ill-conditioned "
+                      "Newton system): ‖A*(Z) − c‖/(1+‖c‖) = " +
+                          std::to_string(result.errors.primal_infeasibility),
+                      p2.backend_status);
+      }
       return finish(SdpStatus::kOptimal, "", p2.backend_status);
     case PathResult::Status::kCancelled:
       return finish(SdpStatus::kCancelled, p2.message, p2.backend_status);

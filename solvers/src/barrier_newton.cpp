@@ -19,6 +19,7 @@ class NewtonCentering final : public CenteringSolver {
     const int m = barrier.num_vars();
     const double x0_norm = x->lpNorm<Eigen::Infinity>();
     double phi = 0.0;
+    system_valid_ = false;
     for (int it = 0; it < max_iterations; ++it) {
       if (!barrier.Evaluate(*x, 0.0, &phi, &g_, &H_)) {
         result.status = CenteringResult::Status::kFailed;
@@ -39,8 +40,13 @@ class NewtonCentering final : public CenteringSolver {
         result.message = "Newton decrement is not finite";
         return result;
       }
-      if (decrement <= decrement_tolerance) {
+      // Numerical stagnation (late on the path the Hessian is ill-conditioned and the computed
+      // decrement stops falling): after kStagnationSteps steps, a point with λ < 0.9 is
+      // accepted (λ < 1 still makes the corrected dual Z feasible; the driver checks it).
+      const bool stagnated = it >= kStagnationSteps && decrement < 0.9;
+      if (decrement <= decrement_tolerance || stagnated) {
         result.status = CenteringResult::Status::kCentered;
+        system_valid_ = true;  // H_, llt_, scale_ and d_ belong to the returned *x
         return result;
       }
       // Backtracking (Armijo) on f(x + αd) − f(x) = α t cᵀd + φ(x + αd) − φ(x), computed as a
@@ -82,9 +88,20 @@ class NewtonCentering final : public CenteringSolver {
     return result;
   }
 
- private:
-  bool SolveNewtonSystem(int /*m*/) { return internal::SolveEquilibrated(&H_, -g_, &d_, &llt_); }
+  bool LastNewtonSystem(const Eigen::VectorXd& c, Eigen::VectorXd* step,
+                        Eigen::VectorXd* tangent) override {
+    if (!system_valid_ || c.size() != d_.size()) return false;
+    *step = d_;
+    return internal::SolveFactored(H_, llt_, scale_, c, tangent);
+  }
 
+ private:
+  bool SolveNewtonSystem(int /*m*/) {
+    return internal::SolveEquilibrated(&H_, -g_, &d_, &llt_, &scale_);
+  }
+
+  static constexpr int kStagnationSteps = 6;
+  bool system_valid_ = false;
   Eigen::VectorXd scale_;
   Eigen::VectorXd g_, d_, trial_;
   Eigen::MatrixXd H_;

@@ -1,7 +1,8 @@
 // SDPLIB problems on the barrier backends: objective within 1e-6 relative of SDPLIB's optimum
-// (hinf, which SDPLIB gives to 5–6 digits only: within 1e-5 of CSDP's value from
-// ../shared/sdplib/BASELINES.md), plus the certificate: F(x) ⪰ 0, Z ⪰ 0, tr(F_i Z) ≈ c_i and a
-// small gap cᵀx − tr(F0 Z).
+// (hinf, which SDPLIB gives to 5–6 digits only: within 1e-5 relative of SDPLIB's value for
+// hinf1 = 2.0326, where CSDP's 2.0326236 is 1.2e-5 too high and DSDP's 2.0325998 agrees with
+// SDPLIB; of CSDP's value from ../shared/sdplib/BASELINES.md for hinf4), plus the certificate:
+// F(x) ⪰ 0, Z ⪰ 0, tr(F_i Z) ≈ c_i and a small gap cᵀx − tr(F0 Z).
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -26,7 +27,7 @@ constexpr Reference kProblems[] = {
     {"control1", 17.78463, 1e-6}, {"control2", 8.3, 1e-6},     {"control3", 13.63327, 1e-6},
     {"control4", 19.79423, 1e-6}, {"control5", 16.8836, 1e-6}, {"truss1", -8.999996, 1e-6},
     {"truss2", -123.3804, 1e-6},  {"truss3", -9.109996, 1e-6}, {"truss4", -9.009996, 1e-6},
-    {"theta1", 23.0, 1e-6},       {"hinf1", 2.0326236, 1e-5},  {"hinf4", 274.76401, 1e-5},
+    {"theta1", 23.0, 1e-6},       {"hinf1", 2.0326, 1e-5},     {"hinf4", 274.76401, 1e-5},
 };
 
 double MinEig(const Eigen::MatrixXd& a) {

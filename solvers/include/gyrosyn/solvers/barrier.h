@@ -149,6 +149,17 @@ class CenteringSolver {
   virtual CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
                                  double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
                                  const std::function<bool(const Eigen::VectorXd&)>& stop) = 0;
+  /// Optional, right after Center() returned kCentered: the Newton step d = −H⁻¹(t·c + ∇φ) at
+  /// the returned x and v = H⁻¹c (H = ∇²φ(x)), from the factorisation Center() already holds.
+  /// SolveBarrier's predictor uses them; the default returns false and the driver then
+  /// evaluates and factorises the Hessian itself.
+  virtual bool LastNewtonSystem(const Eigen::VectorXd& c, Eigen::VectorXd* step,
+                                Eigen::VectorXd* tangent) {
+    (void)c;
+    (void)step;
+    (void)tangent;
+    return false;
+  }
 };
 
 /// Damped Newton with backtracking (Armijo) line search; dense Cholesky of the Hessian with a
@@ -165,12 +176,24 @@ struct BarrierSettings {
   double initial_mu = 20.0;          ///< first factor by which t grows per outer iteration
   double max_mu = 200.0;             ///< adaptive growth never exceeds this
   double min_mu = 2.0;               ///< ... nor goes below this
-  double centering_decrement = 0.5;  ///< λ threshold of intermediate centrings
-  double final_decrement = 0.5;      ///< λ threshold of the last centring
+  double centering_decrement = 0.8;  ///< λ threshold of intermediate centrings
+  double final_decrement = 0.8;      ///< λ threshold of the last centring (< 1: Z certified)
   double phase1_box = 1e5;  ///< phase I box radius, relative to 1 + ‖x0‖∞ (0 = no box)
   int max_newton_per_centering = 50;
   double infeasibility_tolerance = 1e-8;  ///< phase I: optimal s > tol·scale ⇒ infeasible
   double divergence_bound = 1e12;  ///< |cᵀx| or ‖x‖ beyond this (×scale) ⇒ diverging
+  /// Central-path predictor: after each centring at t, step along the tangent of the path
+  /// parametrised by 1/t, x(1/t⁺) ≈ x + d − (1 − t/t⁺)·t·H⁻¹c (d the remaining Newton step), by
+  /// the fraction θ of the step to the boundary, and choose t⁺ from it; θ adapts to how many
+  /// corrector steps the next centring needed. false = plain geometric steps t⁺ = μ·t.
+  bool predictor = true;
+  double predictor_fraction = 0.9;       ///< initial θ
+  double max_predictor_fraction = 0.99;  ///< θ never exceeds this
+  double max_predictor_mu = 1e4;         ///< t⁺/t at most this with the predictor
+  /// Phase I first minimises s + w·cᵀx/‖c‖ (w this weight, 0 = off) for at most
+  /// phase1_weighted_budget Newton iterations, then falls back to min s.
+  double phase1_objective_weight = 0.1;
+  int phase1_weighted_budget = 25;
 };
 
 /// Runs phase I (if the start is not strictly feasible) and the barrier method on `barrier`
