@@ -32,15 +32,16 @@ std::string HistoryPlotScript(const TuningResult& r) {
   double best = NAN;
   for (const auto& e : r.history) {
     if (e.feasible && !(best <= e.objective)) best = e.objective;
-    s << e.index << " " << (std::isfinite(e.objective) ? Fmt("%.17g", e.objective) : "NaN") << " "
-      << (std::isfinite(best) ? Fmt("%.17g", best) : "NaN") << " " << (e.feasible ? 1 : 0) << "\n";
+    s << (e.index + 1) << " " << (std::isfinite(e.objective) ? Fmt("%.17g", e.objective) : "NaN")
+      << " " << (std::isfinite(best) ? Fmt("%.17g", best) : "NaN") << " " << (e.feasible ? 1 : 0)
+      << "\n";
   }
   s << "EOD\n"
     << "set title 'gyrosyn tune (" << ToString(r.algorithm) << ", objective "
     << ToString(r.objective) << ")'\n"
     << "set xlabel 'evaluation'\nset ylabel '"
     << (r.objective == TuningObjective::kGamma ? "gamma / lower bound" : "peak response (m)")
-    << "'\nset logscale y\nset grid\nset datafile missing 'NaN'\n"
+    << "'\nset logscale y\nset format y '%.2e'\nset grid\nset datafile missing 'NaN'\n"
     << "plot $data using 1:($4 > 0 ? $2 : 1/0) with points pt 7 title 'feasible', \\\n"
     << "     $data using 1:($4 > 0 ? 1/0 : $2) with points pt 6 title 'infeasible', \\\n"
     << "     $data using 1:3 with steps lw 2 title 'best feasible'\n";
@@ -67,6 +68,8 @@ class TuneCommand : public Command {
     modes_opt_ = sub.add_option("--modes-per-plane", modes_, "Modes per plane r (1 ≤ r ≤ 2n)");
     grid_opt_ = sub.add_option("--grid", grid_, "Synthesis grid points in [0, pmax] (≥ 2)");
     solver_opt_ = sub.add_option("--solver", solver_, "ipopt|newton|csdp|sdpa|dsdp|fast");
+    sub.add_flag("--no-warm-start", no_warm_start_,
+                 "Solve every evaluation cold (default: warm-start from the previous one)");
     sub.add_option("--threads", threads_, "Threads for the response speeds (0 = all cores)")
         ->check(CLI::Range(0, 1024));
     sub.add_option("--out", out_, "Output folder for tune.json, tuned.toml, tune_history.png")
@@ -101,6 +104,7 @@ class TuneCommand : public Command {
     // --- computation ---
     TuningOptions options;
     options.threads = threads_;
+    options.warm_start = !no_warm_start_;
     const int max_evals = job.max_evals;
     options.on_evaluation = [max_evals](const TuningEvaluation& e, const TuningEvaluation* best) {
       std::cerr << "  eval " << (e.index + 1) << "/" << max_evals << ": "
@@ -164,6 +168,7 @@ class TuneCommand : public Command {
   std::string out_ = ".";
   int max_evals_ = 0, response_points_ = 0, modes_ = 0, grid_ = 0, threads_ = 0;
   double margin_ = 0.0, current_limit_ = 0.0;
+  bool no_warm_start_ = false;
   CLI::Option *algorithm_opt_ = nullptr, *max_evals_opt_ = nullptr, *objective_opt_ = nullptr,
               *margin_opt_ = nullptr, *current_opt_ = nullptr, *points_opt_ = nullptr,
               *modes_opt_ = nullptr, *grid_opt_ = nullptr, *solver_opt_ = nullptr;

@@ -345,11 +345,12 @@ class Tuner {
       return result_->history[it->second];
     }
     const bool first = result_->history.empty();
+    const bool use_warm = has_warm_ && options_.warm_start;
     LyapunovSolution next;
     TuningEvaluation e = EvaluateWeights(
         job_, WeightsAt(x), result_->objective, result_->stability_margin, result_->current_limit,
-        threads_, has_warm_ ? &warm_ : nullptr, &next, options_.cancel);
-    if (!e.ok && has_warm_ && !Cancelled()) {
+        threads_, use_warm ? &warm_ : nullptr, &next, options_.cancel);
+    if (!e.ok && use_warm && !Cancelled()) {
       // A warm start the solver could not use (e.g. centring failed from it) says nothing about
       // these weights: retry cold, deterministically, and keep the first message for the record.
       const std::string warm_message = e.message;
@@ -491,7 +492,7 @@ TuningResult TuneWeights(const JobSpec& job, const TuningOptions& options) {
     for (int i = 0; i < n; ++i) {
       lb[i] = std::log(result.tuned[i].lower);
       ub[i] = std::log(result.tuned[i].upper);
-      // A quarter of the log range, and never past the nearer bound's far side.
+      // Initial step: a quarter of the log range (NLopt keeps the steps inside the bounds).
       step[i] = 0.25 * (ub[i] - lb[i]);
     }
     opt.set_lower_bounds(lb);

@@ -95,6 +95,8 @@ struct TuningOptions {
   const std::atomic<bool>* cancel = nullptr;
   int threads = 0;      ///< threads for the response speeds; 0 = hardware concurrency
   bool confirm = true;  ///< re-run the best weights cold at the end (TuningResult::confirmation)
+  /// Warm-start each evaluation from the previous one (false: every evaluation solves cold).
+  bool warm_start = true;
 };
 
 struct TuningResult {
