@@ -205,8 +205,8 @@ class SweepCommand : public Command {
     std::vector<std::vector<SweepRow>> parts;
     for (const auto& path : merge_) parts.push_back(ReadSweepCsvFile(path, /*require_all=*/true));
     const std::vector<SweepRow> rows = MergeSweepParts(parts, merge_);
-    std::cerr << "gyrosyn sweep: merged " << merge_.size() << " parts, " << rows.size()
-              << " cases\n";
+    std::cerr << "gyrosyn sweep: merged " << merge_.size()
+              << (merge_.size() == 1 ? " part, " : " parts, ") << rows.size() << " cases\n";
     return Finish(rows, baseline, {});
   }
 

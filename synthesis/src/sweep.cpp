@@ -815,6 +815,13 @@ std::string SweepGnuplotScript(const std::vector<SweepRow>& rows, const std::str
     }
     gp << "EOD\n";
   }
+  // Cases whose full-model closed loop is unstable (spillover) get a black cross.
+  std::ostringstream unstable;
+  for (const auto& r : rows) {
+    if (r.ok() && r.full_stable == 0) unstable << r.order << " " << G17(r.gamma) << "\n";
+  }
+  const bool any_unstable = !unstable.str().empty();
+  if (any_unstable) gp << "$unstable << EOD\n" << unstable.str() << "EOD\n";
   gp << "plot ";
   for (size_t s = 0; s < series.size(); ++s) {
     const int color = static_cast<int>(s % 8) + 1;
@@ -822,6 +829,10 @@ std::string SweepGnuplotScript(const std::vector<SweepRow>& rows, const std::str
        << color << " title '" << escape(series[s]) << "', $s" << s
        << " using 1:3 with linespoints lw 1 dt 2 pt 6 lc " << color << " title '"
        << escape(series[s]) << " bound'";
+  }
+  if (any_unstable) {
+    gp << ", \\\n     $unstable using 1:2 with points pt 2 ps 2.5 lw 2 lc rgb 'black' title "
+          "'full model unstable'";
   }
   gp << "\n";
   return gp.str();

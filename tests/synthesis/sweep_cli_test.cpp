@@ -257,6 +257,11 @@ TEST(SweepCliTest, ShardsMergeToTheUnshardedSweep) {
   }
   EXPECT_EQ(Lines(Read(dir / "part-1.csv")).size(), 3u);  // cases 0 and 3
   EXPECT_EQ(Lines(Read(dir / "part-2.csv")).size(), 2u);  // case 1
+  // A shard checked against the full sweep compares only its own rows.
+  const auto shard_check = RunGyrosyn("sweep" + kSmall + " --no-png --shard 2/3 --out " +
+                                      path("check-2.csv") + " --baseline " + path("all.csv"));
+  EXPECT_EQ(shard_check.code, 0) << shard_check.output;
+  EXPECT_THAT(shard_check.output, HasSubstr("1 rows within 1e-06 of baseline"));
   // Parts given in any order.
   const auto merge =
       RunGyrosyn("sweep --no-png --merge " + path("part-3.csv") + " " + path("part-1.csv") + " " +

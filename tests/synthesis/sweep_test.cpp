@@ -409,9 +409,10 @@ TEST(SweepBaselineTest, StatusStabilityAndMissingRowsAreReported) {
   EXPECT_THAT(cmp.changes[3], HasSubstr("r=9 balanced grid 5 affine: in this sweep, missing in"));
   EXPECT_EQ(cmp.compared, static_cast<int>(base.size()) - 1);
   // A shard compares only its own rows: the other shards' keys are not "missing".
-  auto shard = Shards(base, 2)[0];
+  const auto halves = Shards(base, 2);
+  const auto& shard = halves[0];
   std::vector<std::string> others;
-  for (const auto& r : Shards(base, 2)[1]) others.push_back(r.Key());
+  for (const auto& r : halves[1]) others.push_back(r.Key());
   EXPECT_TRUE(CompareSweepWithBaseline(shard, base, 1e-6, "base.csv", others).ok());
   EXPECT_FALSE(CompareSweepWithBaseline(shard, base, 1e-6, "base.csv").ok());
   // A baseline with a key twice is bad input.
@@ -497,6 +498,17 @@ TEST(SweepPlotTest, ScriptHasOneSeriesPerMethodWithOrdersSorted) {
   EXPECT_THAT(gp, HasSubstr("title 'modal'"));
   EXPECT_THAT(gp, HasSubstr("title 'balanced bound'"));
   EXPECT_THAT(gp, HasSubstr("title\\_with\\_underscore"));
+  // Spillover cases (full_stable false, status ok) are marked; the failed row is not.
+  EXPECT_THAT(gp, HasSubstr("title 'full model unstable'"));
+  const size_t u = gp.find("$unstable << EOD\n");
+  ASSERT_NE(u, std::string::npos);
+  const std::string header = "$unstable << EOD\n";
+  const size_t from = u + header.size();
+  const std::string block = gp.substr(from, gp.find("EOD", from) - from);
+  int marked = 0;
+  for (const auto& r : rows) marked += r.ok() && r.full_stable == 0;
+  EXPECT_EQ(std::count(block.begin(), block.end(), '\n'), marked);
+  EXPECT_GT(marked, 0);
   // The failed row (case 1: r=2 balanced) is left out: balanced starts at r = 3.
   const size_t s1 = gp.find("$s1 << EOD\n");
   ASSERT_NE(s1, std::string::npos);

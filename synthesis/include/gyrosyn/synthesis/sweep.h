@@ -167,7 +167,8 @@ std::vector<SweepRow> RunSweep(const JobSpec& base, const std::vector<SweepCase>
                                int total_cases, const SweepOptions& options = {});
 
 /// A gnuplot script (for RenderGnuplotPng): γ (solid) and its lower bound (dashed) vs order, one
-/// line per method / grid / structure (linear axes). Failed rows are left out.
+/// line per method / grid / structure (linear axes); a black cross marks cases whose full-model
+/// closed loop is unstable. Failed rows are left out.
 std::string SweepGnuplotScript(const std::vector<SweepRow>& rows, const std::string& title);
 
 }  // namespace gyrosyn::synthesis
