@@ -5,12 +5,20 @@
 //
 // rel.err = |cᵀx − opt| / |opt| against SDPLIB's published optimum (for hinf, which SDPLIB gives
 // to 3–6 digits only, also against CSDP's value from ../shared/sdplib/BASELINES.md). `seconds`
-// is the backend's solve time (wall time of the external program's run for csdp/sdpa/dsdp).
+// is the backend's solve time (wall time of the external program's run for csdp/sdpa/dsdp);
+// `cpu` is the CPU time (user + system) of the solve, in this process for ipopt/newton and of
+// the child process for csdp/sdpa/dsdp, the figure to compare on a shared machine. With
+// --repeat N every solve runs N times and the minimum of each is reported.
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -49,6 +57,34 @@ std::string Format(const char* fmt, double v) {
   return buf;
 }
 
+// CPU seconds (user + system) used so far by this process and its waited-for children.
+double CpuSeconds() {
+  double total = 0.0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage u{};
+    getrusage(who, &u);
+    total += u.ru_utime.tv_sec + 1e-6 * u.ru_utime.tv_usec + u.ru_stime.tv_sec +
+             1e-6 * u.ru_stime.tv_usec;
+  }
+  return total;
+}
+
+std::string MachineLine() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line, model;
+  int cpus = 0;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      ++cpus;
+      if (model.empty()) model = line.substr(line.find(':') + 2);
+    }
+  }
+  std::ifstream loadavg("/proc/loadavg");
+  std::string load;
+  std::getline(loadavg, load);
+  return "Machine: " + std::to_string(cpus) + " × " + model + "; load average at start: " + load;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -57,9 +93,13 @@ int main(int argc, char** argv) {
   std::vector<std::string> problems;
   std::vector<std::string> solvers = {"ipopt", "newton", "csdp", "sdpa", "dsdp"};
   std::string out_path = std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/results/sdplib.md";
+  int repeat = 1;
+  const std::string machine = MachineLine();
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--solvers" && i + 1 < argc) {
+    if (arg == "--repeat" && i + 1 < argc) {
+      repeat = std::max(1, std::atoi(argv[++i]));
+    } else if (arg == "--solvers" && i + 1 < argc) {
       solvers = Split(argv[++i]);
     } else if (arg == "--out" && i + 1 < argc) {
       out_path = argv[++i];
@@ -74,9 +114,11 @@ int main(int argc, char** argv) {
   }
   std::ostringstream table;
   table << "| problem | m | known opt |";
-  for (const std::string& s : solvers) table << " " << s << " t[s] | it | c'x | rel.err | st |";
+  for (const std::string& s : solvers) {
+    table << " " << s << " cpu[s] | wall[s] | it | c'x | rel.err | st |";
+  }
   table << "\n|---|---|---|";
-  for (size_t k = 0; k < solvers.size(); ++k) table << "---|---|---|---|---|";
+  for (size_t k = 0; k < solvers.size(); ++k) table << "---|---|---|---|---|---|";
   table << "\n";
   std::cout << table.str() << std::flush;
   std::string body;
@@ -97,14 +139,22 @@ int main(int argc, char** argv) {
       auto solver = gyrosyn::solvers::MakeSdpSolver(s);
       std::string why;
       if (!solver->available(&why)) {
-        row << " n/a | | | | |";
+        row << " n/a | | | | | |";
         continue;
       }
       gyrosyn::solvers::SdpOptions options;
-      const SdpResult r = solver->Solve(problem, options);
+      SdpResult r;
+      double cpu = std::numeric_limits<double>::infinity();
+      double wall = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < repeat; ++k) {
+        const double cpu0 = CpuSeconds();
+        r = solver->Solve(problem, options);
+        cpu = std::min(cpu, CpuSeconds() - cpu0);
+        wall = std::min(wall, r.seconds);
+      }
       const double rel = std::abs(r.objective - opt) / std::abs(opt);
-      row << " " << Format("%.3f", r.seconds) << " | " << r.iterations << " | "
-          << Format("%.9g", r.objective) << " | " << Format("%.1e", rel) << " | "
+      row << " " << Format("%.3f", cpu) << " | " << Format("%.3f", wall) << " | " << r.iterations
+          << " | " << Format("%.9g", r.objective) << " | " << Format("%.1e", rel) << " | "
           << gyrosyn::solvers::ToString(r.status) << " |";
       if (r.status != gyrosyn::solvers::SdpStatus::kOptimal && !r.message.empty()) {
         std::cerr << name << "/" << s << ": " << r.message << "\n";
@@ -117,6 +167,10 @@ int main(int argc, char** argv) {
   std::ostringstream doc;
   doc << "# SDPLIB benchmark\n\nSingle thread (OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1), "
          "default SdpOptions (tolerance 1e-8). Command: `benchmarks/run_sdplib.sh`.\n"
+      << machine << "; minimum over " << repeat
+      << " run(s) per solve. cpu = CPU time of the solve (this process for ipopt/newton, the "
+         "child process for csdp/sdpa/dsdp, which includes reading the file); compare cpu, "
+         "not wall, when the machine is shared.\n"
          "rel.err = |c'x - opt| / |opt| against SDPLIB's published optimum (hinf values there "
          "have 3-6 digits only).\n\n"
       << table.str() << body;
