@@ -39,6 +39,7 @@ std::string HistoryPlotScript(const TuningResult& r) {
   s << "EOD\n"
     << "set title 'gyrosyn tune (" << ToString(r.algorithm) << ", objective "
     << ToString(r.objective) << ")'\n"
+    << "set xrange [0:" << r.history.size() + 1 << "]\n"
     << "set xlabel 'evaluation'\nset ylabel '"
     << (r.objective == TuningObjective::kGamma ? "gamma / lower bound" : "peak response (m)")
     << "'\nset logscale y\nset format y '%.2e'\nset grid\nset datafile missing 'NaN'\n"

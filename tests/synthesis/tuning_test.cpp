@@ -172,6 +172,10 @@ TEST(TuneWeightsTest, AnImpossibleCurrentLimitFindsNoFeasibleWeights) {
     }
   }
   EXPECT_TRUE(r.ToJson()["best"].is_null());
+  // COBYLA asks for both constraints at every point it evaluates: the cache answers them (and
+  // NLopt's first call at the already evaluated start).
+  EXPECT_GE(r.cache_hits, 2 * static_cast<int>(r.history.size()));
+  EXPECT_EQ(static_cast<int>(r.history.size()), r.nlopt_calls);
 }
 
 // γ / bound ≥ 1 (SPEC §5: the pointwise LQR bound is a lower bound) at every evaluation, and
