@@ -17,7 +17,9 @@ class IpoptSdpSolver final : public SdpSolver {
     SdpLmiBarrier barrier(problem);
     std::unique_ptr<CenteringSolver> centering =
         MakeIpoptCentering(options.backend_options, options.verbose);
-    return SolveBarrier(barrier, problem.c, *centering, options);
+    BarrierSettings settings;
+    settings.phase1_objective_weight = kSdpPhase1ObjectiveWeight;
+    return SolveBarrier(barrier, problem.c, *centering, options, settings);
   }
 };
 

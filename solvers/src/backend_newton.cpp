@@ -14,7 +14,9 @@ class NewtonSdpSolver final : public SdpSolver {
   SdpResult DoSolve(const SdpProblem& problem, const SdpOptions& options) const override {
     SdpLmiBarrier barrier(problem);
     std::unique_ptr<CenteringSolver> centering = MakeNewtonCentering();
-    return SolveBarrier(barrier, problem.c, *centering, options);
+    BarrierSettings settings;
+    settings.phase1_objective_weight = kSdpPhase1ObjectiveWeight;
+    return SolveBarrier(barrier, problem.c, *centering, options, settings);
   }
 };
 

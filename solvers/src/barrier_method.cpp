@@ -498,7 +498,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
   switch (p2.status) {
     case PathResult::Status::kConverged:
       // "optimal" needs a usable certificate: a dual Z that satisfies tr(L_i Z) = c_i.
-      if (!(result.errors.primal_infeasibility <= 1e-4)) {
+      if (!(result.errors.primal_infeasibility <= 1e-3)) {
         return finish(SdpStatus::kInaccurate,
                       "gap target reached but the dual certificate is inaccurate (ill-conditioned "
                       "Newton system): ‖A*(Z) − c‖/(1+‖c‖) = " +

@@ -69,7 +69,9 @@ TEST(Predictor, SavesNewtonIterationsOnControlProblems) {
     plain.predictor = false;
     plain.phase1_objective_weight = 0.0;
     plain.centering_decrement = plain.final_decrement = 0.5;
-    const SdpResult with = SolveBarrier(barrier, problem.c, *newton, SdpOptions{});
+    BarrierSettings settings;  // as the "newton" backend runs it
+    settings.phase1_objective_weight = kSdpPhase1ObjectiveWeight;
+    const SdpResult with = SolveBarrier(barrier, problem.c, *newton, SdpOptions{}, settings);
     const SdpResult without = SolveBarrier(barrier, problem.c, *newton, SdpOptions{}, plain);
     ASSERT_EQ(with.status, SdpStatus::kOptimal) << with.message;
     ASSERT_EQ(without.status, SdpStatus::kOptimal) << without.message;

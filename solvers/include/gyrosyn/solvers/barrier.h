@@ -191,10 +191,15 @@ struct BarrierSettings {
   double max_predictor_fraction = 0.99;  ///< θ never exceeds this
   double max_predictor_mu = 1e4;         ///< t⁺/t at most this with the predictor
   /// Phase I first minimises s + w·cᵀx/‖c‖ (w this weight, 0 = off) for at most
-  /// phase1_weighted_budget Newton iterations, then falls back to min s.
-  double phase1_objective_weight = 0.1;
+  /// phase1_weighted_budget Newton iterations, then falls back to min s. Off by default; the
+  /// SDPA backends ("newton", "ipopt") use kSdpPhase1ObjectiveWeight, which helps problems whose
+  /// feasible set is unbounded in directions that raise cᵀx (SDPLIB control*).
+  double phase1_objective_weight = 0.0;
   int phase1_weighted_budget = 25;
 };
+
+/// Phase-I objective weight of the SDPA backends (see BarrierSettings::phase1_objective_weight).
+inline constexpr double kSdpPhase1ObjectiveWeight = 0.1;
 
 /// Runs phase I (if the start is not strictly feasible) and the barrier method on `barrier`
 /// with objective c (size num_vars). Fills status, objective cᵀx, dual_objective
