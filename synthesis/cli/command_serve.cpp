@@ -13,6 +13,7 @@
 // route / job / artefact, 409, 413 body too large, 429 queue full, 500.
 #include <pthread.h>
 #include <signal.h>
+#include <sys/socket.h>
 
 #include <fstream>
 #include <iostream>
@@ -157,15 +158,20 @@ class ServeCommand : public Command {
     pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
     signal(SIGPIPE, SIG_IGN);
 
-    JobService service(options);
+    // Bind first: a server that cannot listen must not touch (re-queue, run) the jobs folder.
     httplib::Server server;
-    Routes(server, service, token);
-
+    // httplib's default adds SO_REUSEPORT, which would let a second server share the port.
+    server.set_socket_options([](socket_t sock) {
+      int yes = 1;
+      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     const int bound = port == 0 ? server.bind_to_any_port(host) : port;
     if (bound < 0 || (port != 0 && !server.bind_to_port(host, port))) {
       std::cerr << "gyrosyn serve: failed: cannot listen on " << listen_ << "\n";
       return kExitFailed;
     }
+    JobService service(options);
+    Routes(server, service, token);
     std::cout << "gyrosyn serve: listening on http://" << host << ":" << bound << " ("
               << options.workers << " workers, jobs dir " << options.jobs_dir << ")" << std::endl;
 

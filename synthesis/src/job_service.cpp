@@ -1,5 +1,9 @@
 #include "gyrosyn/synthesis/job_service.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -290,11 +294,28 @@ JobService::JobService(JobServiceOptions options) : options_(std::move(options))
   if (!options_.IsValid(&why)) throw std::invalid_argument(why);
   started_at_ = NowSeconds();
   EnsureDirectory(options_.jobs_dir);
-  Rescan();
+  // One service per jobs folder: a second one would run the same queued jobs again.
+  const std::string lock_path = (fs::path(options_.jobs_dir) / ".lock").string();
+  lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    if (lock_fd_ >= 0) ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw std::runtime_error("jobs dir " + options_.jobs_dir +
+                             " is in use by another gyrosyn serve (lock " + lock_path + ")");
+  }
+  try {
+    Rescan();
+  } catch (...) {
+    ::close(lock_fd_);
+    throw;
+  }
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
 }
 
-JobService::~JobService() { Shutdown(); }
+JobService::~JobService() {
+  Shutdown();
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
 
 std::string JobService::JobDir(const std::string& id) const {
   return (fs::path(options_.jobs_dir) / id).string();

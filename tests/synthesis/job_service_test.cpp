@@ -194,7 +194,9 @@ TEST(JobServiceTest, BadJobsAreRefusedWithTheCliMessages) {
   EXPECT_THAT(SubmitError(service, json{{"reduction", {{"modes_per_plane", 99}}}}.dump()),
               HasSubstr("key 'reduction.modes_per_plane'"));
   EXPECT_TRUE(service.List().empty()) << "a refused job left a record";
-  EXPECT_TRUE(fs::is_empty(dir.path())) << "a refused job left files";
+  for (const auto& item : fs::directory_iterator(dir.path())) {
+    EXPECT_FALSE(item.is_directory()) << "a refused job left " << item.path();
+  }
 }
 
 TEST(JobServiceTest, RotorKeyNeverReachesServerPaths) {
@@ -462,6 +464,16 @@ TEST(JobServiceTest, IdsAndArtefactNamesAreWhitelisted) {
   }
   EXPECT_FALSE(service.ArtefactPath(id, "gains.json").has_value());  // not run yet
   EXPECT_FALSE(service.ArtefactPath("..", "job.json").has_value());
+}
+
+TEST(JobServiceTest, OneServicePerJobsDir) {
+  TempDir dir;
+  {
+    JobService first(Options(dir.path(), 0));
+    EXPECT_THROW(JobService(Options(dir.path(), 0)), std::runtime_error);
+  }
+  JobService again(Options(dir.path(), 0));  // the lock went with the first service
+  EXPECT_TRUE(again.List().empty());
 }
 
 TEST(JobServiceTest, OptionsAreValidated) {

@@ -452,4 +452,30 @@ TEST(ServeTest, CancellingALongJobReturnsPromptlyAndLeavesItCancelled) {
   EXPECT_EQ(g->status, 404);
 }
 
+TEST(ServeTest, BadCommandLinesExit2AndABusyPortExits1) {
+  TempDir dir;
+  auto run = [&](const std::string& args) {
+    const std::string cmd = std::string(GYROSYN_EXECUTABLE) + " serve --jobs-dir " + dir.path() +
+                            "/jobs " + args + " >> " + dir.path() + "/cli.log 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(run("--listen nonsense"), 2);
+  EXPECT_EQ(run("--listen 127.0.0.1:99999"), 2);
+  EXPECT_EQ(run("--workers 0"), 2);
+  EXPECT_EQ(run("--token-file " + dir.path() + "/missing"), 2);
+  std::ofstream(dir.path() + "/empty");
+  EXPECT_EQ(run("--token-file " + dir.path() + "/empty"), 2);
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs1", "--workers", "1"},
+                       dir.path() + "/server.log");
+  ASSERT_TRUE(server.ok());
+  EXPECT_EQ(run("--listen 127.0.0.1:" + std::to_string(server.port())), 1);
+  std::ifstream log(dir.path() + "/cli.log");
+  std::stringstream text;
+  text << log.rdbuf();
+  EXPECT_THAT(text.str(), HasSubstr("--listen: must be HOST:PORT"));
+  EXPECT_THAT(text.str(), HasSubstr("the token file is empty"));
+  EXPECT_THAT(text.str(), HasSubstr("cannot listen on 127.0.0.1:"));
+}
+
 }  // namespace

@@ -136,7 +136,8 @@ struct ServiceHealth {
 
 class JobService {
  public:
-  /// Validates the options (std::invalid_argument naming the option), rescans jobs_dir as
+  /// Validates the options (std::invalid_argument naming the option), locks jobs_dir (flock on
+  /// JOBS_DIR/.lock; std::runtime_error when another service holds it), rescans it as
   /// described above and starts the workers.
   explicit JobService(JobServiceOptions options);
   /// Shutdown(), then joins the workers.
@@ -189,6 +190,7 @@ class JobService {
   std::deque<std::string> queue_;
   bool shutting_down_ = false;
   std::vector<std::thread> workers_;
+  int lock_fd_ = -1;  ///< holds the flock on JOBS_DIR/.lock
 };
 
 }  // namespace gyrosyn::synthesis
