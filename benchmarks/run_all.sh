@@ -10,7 +10,7 @@
 #   synthesis.md   solvers on the gain-scheduling LMIs, r = 2…6, grids 11/21/41   synthesis_bench
 #   reduction.md   proposed plane reductions vs conventional, band errors, time  reduction_bench
 #   simulation.md  run-up simulation and frozen-speed response wall time          simulation_bench
-#   serve.md       job service throughput/latency (when the serve load tool exists)
+#   serve.md       job service throughput/latency, 1 and 2 workers                serve_load.sh
 # --quick runs reduced sets (minutes instead of about an hour) for a smoke check.
 # Single threaded BLAS (OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1), as the SDPLIB baselines.
 set -e
@@ -27,7 +27,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" -j"$(nproc)" --target sdplib_bench synthesis_bench reduction_bench \
-  simulation_bench gyrosyn
+  simulation_bench serve_load_bench gyrosyn
 
 # --- machine description -------------------------------------------------------------------
 machine=$results/machine.md
@@ -61,11 +61,16 @@ else
   "$build/benchmarks/reduction_bench" --out "$results/reduction.md"
   "$build/benchmarks/simulation_bench" --out "$results/simulation.md"
 fi
-if [ -x "$here/benchmarks/serve_load.sh" ]; then
-  "$here/benchmarks/serve_load.sh" "$build"
-elif [ -x "$build/benchmarks/serve_load" ]; then
-  "$build/benchmarks/serve_load" --gyrosyn "$build/gyrosyn" --out "$results/serve.md"
-fi
+# Service throughput/latency: small jobs, 1 and 2 workers (bounded: 40 jobs, 300 s).
+{
+  echo "# Job service throughput (gyrosyn serve)"
+  echo
+  echo "Command: \`benchmarks/serve_load.sh BUILD 40 4 300\` (small jobs: r = 2, grid 5, solver fast;"
+  echo "4 client threads; loopback)."
+  echo
+  "$here/benchmarks/serve_load.sh" "$build" 40 4 300
+} >"$results/serve.md.tmp" && mv "$results/serve.md.tmp" "$results/serve.md"
+cat "$results/serve.md"
 
 # --- README: the latest tables between the markers -------------------------------------------
 readme=$here/README.md

@@ -1,7 +1,7 @@
 // gyrosyn sweep: γ regression sweeps across reduction orders × methods × grids × Lyapunov
 // structures (issue 6, SPEC §8), on a thread pool, shardable for clusters, with a merge step and a
-// baseline comparison for CI. See synthesis/sweep.h for the case order and the CSV, docs/sweep.md
-// for users.
+// baseline comparison for CI. See synthesis/sweep.h for the case order and the CSV, the README (γ
+// sweeps) for users.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

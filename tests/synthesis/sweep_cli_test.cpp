@@ -299,7 +299,7 @@ TEST(SweepCliTest, ShippedBaselineOfTheDefaultSweepPassesAndAPerturbedCopyFails)
       std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/baselines/default_sweep.csv";
   ASSERT_TRUE(fs::exists(baseline));
   const std::string out = (dir / "now.csv").string();
-  // The default sweep as documented in docs/sweep.md.
+  // The default sweep as documented in the README (γ sweeps).
   const auto r = RunGyrosyn("sweep --orders 2,3,4 --jobs 2 --no-png --baseline '" + baseline +
                             "' --out '" + out + "'");
   ASSERT_EQ(r.code, 0) << r.output;
