@@ -40,13 +40,6 @@ TEST_P(SdplibTest, ReachesKnownOptimumWithCertificate) {
   const auto& [solver_name, ref] = GetParam();
   const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/" + ref.name + ".dat-s";
   if (!std::ifstream(path)) GTEST_SKIP() << "missing " << path;
-  // ipopt on control4/control5 takes tens of seconds (one Ipopt solve per centring, MUMPS on
-  // a dense Hessian): run them only when asked, GYROSYN_SLOW_TESTS=1.
-  const std::string name = ref.name;
-  if (solver_name == "ipopt" && (name == "control4" || name == "control5") &&
-      std::getenv("GYROSYN_SLOW_TESTS") == nullptr) {
-    GTEST_SKIP() << "slow; set GYROSYN_SLOW_TESTS=1";
-  }
   const SdpProblem problem = ReadSdpaFile(path);
   const SdpResult r = MakeSdpSolver(solver_name)->Solve(problem);
   const bool hinf = std::string(ref.name).rfind("hinf", 0) == 0;
