@@ -4,6 +4,7 @@
 # latest tables into README.md between the "benchmarks:begin/end" markers.
 #
 #   benchmarks/run_all.sh [--quick] [build-dir]
+#   benchmarks/run_all.sh --readme-only     # only copy the stored tables into README.md
 #
 # Tables (each also runnable on its own, see the README):
 #   sdplib.md      SDP solvers on SDPLIB (ipopt, newton vs CSDP, SDPA, DSDP)      run_sdplib.sh
@@ -16,12 +17,35 @@
 set -e
 here=$(cd "$(dirname "$0")/.." && pwd)
 quick=0
-if [ "$1" = "--quick" ]; then quick=1; shift; fi
+readme_only=0
+if [ "${1:-}" = "--quick" ]; then quick=1; shift; fi
+if [ "${1:-}" = "--readme-only" ]; then readme_only=1; shift; fi
 build=${1:-$here/build}
 results=$here/benchmarks/results
 [ $quick = 1 ] && results=$here/benchmarks/results/quick   # never overwrite the full tables
 mkdir -p "$results"
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
+
+update_readme() {
+  readme=$here/README.md
+  if grep -q '<!-- benchmarks:begin -->' "$readme" && grep -q '<!-- benchmarks:end -->' "$readme"; then
+    tmp=$readme.tmp.$$
+    {
+      sed -n '1,/<!-- benchmarks:begin -->/p' "$readme"
+      echo
+      for f in machine sdplib synthesis reduction simulation serve; do
+        [ -f "$results/$f.md" ] || continue
+        # Demote the tables' headings by two levels so they nest under the README's section.
+        sed 's/^# /### /; s/^## /#### /' "$results/$f.md"
+        echo
+      done
+      sed -n '/<!-- benchmarks:end -->/,$p' "$readme"
+    } >"$tmp"
+    mv "$tmp" "$readme"
+    echo "updated the benchmark section of $readme"
+  fi
+}
+if [ $readme_only = 1 ]; then update_readme; exit 0; fi
 
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release
@@ -73,21 +97,5 @@ fi
 cat "$results/serve.md"
 
 # --- README: the latest tables between the markers -------------------------------------------
-readme=$here/README.md
-if [ $quick = 0 ] && grep -q '<!-- benchmarks:begin -->' "$readme" && grep -q '<!-- benchmarks:end -->' "$readme"; then
-  tmp=$readme.tmp.$$
-  {
-    sed -n '1,/<!-- benchmarks:begin -->/p' "$readme"
-    echo
-    for f in machine sdplib synthesis reduction simulation serve; do
-      [ -f "$results/$f.md" ] || continue
-      # Demote the tables' headings by two levels so they nest under the README's section.
-      sed 's/^# /### /; s/^## /#### /' "$results/$f.md"
-      echo
-    done
-    sed -n '/<!-- benchmarks:end -->/,$p' "$readme"
-  } >"$tmp"
-  mv "$tmp" "$readme"
-  echo "updated the benchmark section of $readme"
-fi
+[ $quick = 0 ] && update_readme
 echo "tables written to $results"

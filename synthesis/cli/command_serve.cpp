@@ -6,7 +6,7 @@
 //   GET    /v1/jobs                  {jobs: [status …]} in submission order
 //   GET    /v1/jobs/{id}             status, progress, timings, error, result, artefacts
 //   GET    /v1/jobs/{id}/{artefact}  gains.json | gains.mat | gains.csv | gains.h | report.md |
-//                                    job.json
+//                                    job.json | verification.png
 //   DELETE /v1/jobs/{id}             cancel (200 cancelled, 202 still stopping, 409 finished)
 //   GET    /v1/health                counts; never needs the token
 // Every error is JSON {"error": "..."}: 400 bad job (the CLI's message), 401 token, 404 unknown
@@ -61,6 +61,7 @@ std::string ContentTypeOf(const std::string& name) {
   if (ends(".md")) return "text/markdown; charset=utf-8";
   if (ends(".csv")) return "text/csv";
   if (ends(".h")) return "text/x-c; charset=utf-8";
+  if (ends(".png")) return "image/png";
   return "application/octet-stream";
 }
 

@@ -69,6 +69,12 @@ class SynthCommand : public Command {
 
     WriteGainFiles(table, out_);
     std::cout << "  wrote " << out_ << "/gains.{json,mat,csv,h}\n";
+    std::string plot_error;
+    if (PlotVerification(rep, table.speeds, out_ + "/verification.png", &plot_error)) {
+      std::cout << "  wrote " << out_ << "/verification.png\n";
+    } else {
+      std::cerr << "gyrosyn synth: warning: verification.png: " << plot_error << "\n";
+    }
     if (require_stable_ && !rep.full_stable) {
       std::cerr << "gyrosyn synth: failed: full-model closed loop unstable (--require-stable)\n";
       return kExitFailed;

@@ -145,7 +145,8 @@ std::string ReportMarkdown(const std::string& id, const JobSpec& job,
       << job.ToJson().dump(2) << "\n```\n\n"
       << "## Result\n\n```\n"
       << outcome.Summary() << "```\n\n"
-      << "Artefacts: gains.json (SPEC §8), gains.mat, gains.csv, gains.h.\n";
+      << "Artefacts: gains.json (SPEC §8), gains.mat, gains.csv, gains.h, verification.png.\n\n"
+      << "![verification](verification.png)\n";
   return out.str();
 }
 
@@ -207,8 +208,9 @@ bool IsValidJobId(const std::string& id) {
 }
 
 const std::vector<std::string>& JobArtefactNames() {
-  static const std::vector<std::string> kNames = {"gains.json", "gains.mat", "gains.csv",
-                                                  "gains.h",    "report.md", "job.json"};
+  static const std::vector<std::string> kNames = {"gains.json",      "gains.mat", "gains.csv",
+                                                  "gains.h",         "report.md", "job.json",
+                                                  "verification.png"};
   return kNames;
 }
 
@@ -717,6 +719,10 @@ void JobService::Execute(const std::string& id) {
       WriteGainFiles(outcome.table, JobDir(id));
       WriteFileAtomic((fs::path(JobDir(id)) / "report.md").string(),
                       ReportMarkdown(id, e->job, outcome, run_seconds));
+      // A plot is a convenience: a gnuplot failure does not fail the job.
+      std::string plot_error;
+      PlotVerification(outcome.verification, outcome.table.speeds,
+                       (fs::path(JobDir(id)) / "verification.png").string(), &plot_error);
     } catch (const std::exception& ex) {
       failure = std::string("writing artefacts: ") + ex.what();
     }

@@ -227,11 +227,16 @@ TEST(ServeTest, DefaultJobGivesTheCliGamma) {
   EXPECT_EQ(status.at("result").at("gamma").get<double>(), cli.at("gamma").get<double>());
   EXPECT_EQ(g.at("schedule").size(), cli.at("schedule").size());
 
-  for (const std::string name : {"gains.mat", "gains.csv", "gains.h", "report.md", "job.json"}) {
+  for (const std::string name :
+       {"gains.mat", "gains.csv", "gains.h", "report.md", "job.json", "verification.png"}) {
     auto r = c->Get(("/v1/jobs/" + id + "/" + name).c_str());
     ASSERT_TRUE(r) << name;
     EXPECT_EQ(r->status, 200) << name;
     EXPECT_FALSE(r->body.empty()) << name;
+    if (name == "verification.png") {
+      EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+      EXPECT_EQ(r->body.substr(1, 3), "PNG");
+    }
   }
   auto list = c->Get("/v1/jobs");
   ASSERT_TRUE(list);

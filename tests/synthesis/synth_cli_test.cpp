@@ -19,6 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 struct RunResult {
   int code = -1;
@@ -124,9 +125,10 @@ TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("lower bound"));
   EXPECT_THAT(r.output, HasSubstr("verification on 21 speeds"));
-  for (const char* f : {"gains.json", "gains.mat", "gains.csv", "gains.h"}) {
+  for (const char* f : {"gains.json", "gains.mat", "gains.csv", "gains.h", "verification.png"}) {
     EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
   }
+  EXPECT_THAT(r.output, Not(HasSubstr("warning: verification.png")));
   EXPECT_GT(fs::file_size(sdpa), 0u);
 
   json j;

@@ -10,7 +10,7 @@
 //                              (inline text, a compiled-in name or a copy from --rotors-dir: a
 //                              queued job never changes when the rotors folder does)
 //   JOBS_DIR/<id>/state.json   status, attempts, timings, error, result summary
-//   JOBS_DIR/<id>/gains.{json,mat,csv,h}, report.md   artefacts of a finished job
+//   JOBS_DIR/<id>/gains.{json,mat,csv,h}, report.md, verification.png   artefacts of a finished job
 // A job is accepted (Submit returns) only after job.json and state.json are on disk.
 //
 // Restart (the constructor rescans JOBS_DIR): done / failed / cancelled stay as they are; queued
@@ -60,7 +60,7 @@ enum class JobFormat { kJson, kToml };
 /// Job ids: 16 lowercase hex digits. Everything else (e.g. "..", "a/b") is not an id.
 bool IsValidJobId(const std::string& id);
 /// Artefacts a client may fetch, a fixed whitelist: gains.json, gains.mat, gains.csv, gains.h,
-/// report.md, job.json.
+/// report.md, job.json, verification.png (closed-loop stability and LMI eigenvalues vs speed).
 const std::vector<std::string>& JobArtefactNames();
 
 /// Where a running job is (updated from RunSynthesisJob's log and progress callbacks).

@@ -91,6 +91,13 @@ struct VerificationReport {
   nlohmann::json ToJson() const;
 };
 
+/// A PNG of the report (gnuplot): top, the largest real part of the closed-loop eigenvalues vs
+/// speed (reduced plant with GS, full model with GS and with the conventional LQ controller;
+/// above zero = unstable); bottom, the LMIs' minimum eigenvalue (scaled coordinates) with the
+/// synthesis grid points `grid` marked. Returns false with `error` set when gnuplot fails.
+bool PlotVerification(const VerificationReport& report, const std::vector<double>& grid,
+                      const std::string& png_path, std::string* error);
+
 /// Runs (1)–(3) for `table` (its plant, options, Lyapunov solution, K/L schedule and LQ
 /// controller). `full` may be null (then (3) is skipped and full_checked = false).
 VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant* full,
