@@ -17,39 +17,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cli_test_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct RunResult {
-  int code = -1;
-  std::string output;  // stdout + stderr
-};
-
+using gyrosyn::cli_test::RunResult;
 RunResult RunGyrosyn(const std::string& args, const std::string& env = "") {
-  const fs::path log =
-      fs::temp_directory_path() / ("gyrosyn_sweep_cli_" + std::to_string(::getpid()) + ".log");
-  const std::string cmd =
-      env + " '" + std::string(GYROSYN_EXECUTABLE) + "' " + args + " > '" + log.string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::ostringstream s;
-  s << in.rdbuf();
-  r.output = s.str();
-  fs::remove(log);
-  return r;
+  return gyrosyn::cli_test::RunGyrosyn("sweep_cli", args, env);
 }
-
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("gyrosyn_sweep_cli_test_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return gyrosyn::cli_test::TempDir("sweep_cli_test", name);
 }
 
 std::string Read(const fs::path& path) {

@@ -12,7 +12,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "cli_test_util.h"
 
 namespace {
 
@@ -21,32 +23,12 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct RunResult {
-  int code = -1;
-  std::string output;  // stdout + stderr
-};
-
+using gyrosyn::cli_test::RunResult;
 RunResult RunGyrosyn(const std::string& args, const std::string& env = "") {
-  const fs::path log =
-      fs::temp_directory_path() / ("gyrosyn_synth_cli_" + std::to_string(::getpid()) + ".log");
-  const std::string cmd =
-      env + " '" + std::string(GYROSYN_EXECUTABLE) + "' " + args + " > '" + log.string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::ostringstream s;
-  s << in.rdbuf();
-  r.output = s.str();
-  fs::remove(log);
-  return r;
+  return gyrosyn::cli_test::RunGyrosyn("synth_cli", args, env);
 }
-
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("gyrosyn_synth_cli_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return gyrosyn::cli_test::TempDir("synth_cli_test", name);
 }
 
 bool AnyGainsFile(const fs::path& dir) {
@@ -148,7 +130,9 @@ TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
   EXPECT_EQ(j["lq"]["p"], 1042.0);
   const bool full_stable = j["verification"]["full_stable"].get<bool>();
   EXPECT_EQ(full_stable, j["verification"]["full_max_real"].get<double>() < 0.0);
-  if (!full_stable) EXPECT_THAT(r.output, HasSubstr("SPILLOVER"));
+  if (!full_stable) {
+    EXPECT_THAT(r.output, HasSubstr("SPILLOVER"));
+  }
 
   // gains.h of a real run compiles as C99.
   if (std::system("cc --version > /dev/null 2>&1") == 0) {

@@ -13,7 +13,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "cli_test_util.h"
 
 #include "gyrosyn/synthesis/job.h"
 
@@ -23,33 +25,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
 
-struct RunResult {
-  int code = -1;
-  std::string output;  // stdout + stderr
-};
-
-RunResult RunGyrosyn(const std::string& args) {
-  const fs::path log =
-      fs::temp_directory_path() / ("gyrosyn_tune_cli_" + std::to_string(::getpid()) + ".log");
-  const std::string cmd =
-      "'" + std::string(GYROSYN_EXECUTABLE) + "' " + args + " > '" + log.string() + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::ostringstream s;
-  s << in.rdbuf();
-  r.output = s.str();
-  fs::remove(log);
-  return r;
+using gyrosyn::cli_test::RunResult;
+RunResult RunGyrosyn(const std::string& args, const std::string& env = "") {
+  return gyrosyn::cli_test::RunGyrosyn("tune_cli", args, env);
 }
-
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("gyrosyn_tune_cli_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return gyrosyn::cli_test::TempDir("tune_cli_test", name);
 }
 
 json ReadJson(const fs::path& path) {
