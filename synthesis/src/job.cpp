@@ -360,16 +360,7 @@ std::vector<TableSpec> Tables() {
 // The [weights] start value of every bounded weight must lie inside its [tuning] bounds (checked
 // once the whole document is read: the two tables may come in any order).
 void CheckStartInsideBounds(const JobSpec& job) {
-  const struct {
-    const char* name;
-    const std::optional<WeightBounds>& bounds;
-    double start;
-  } items[] = {
-      {"displacement_ref", job.tuning_bounds.displacement_ref, job.weights.displacement_ref},
-      {"velocity_ref", job.tuning_bounds.velocity_ref, job.weights.velocity_ref},
-      {"current_ref", job.tuning_bounds.current_ref, job.weights.current_ref},
-      {"sensor_noise", job.tuning_bounds.sensor_noise, job.weights.sensor_noise}};
-  for (const auto& item : items) {
+  for (const TunableWeight& item : TunableWeights(job)) {
     if (!item.bounds) continue;
     const std::string name = item.name;
     if (item.start < item.bounds->lower || item.start > item.bounds->upper) {
@@ -683,6 +674,15 @@ void CheckModesPerPlane(int r, int max_modes, const std::string& where) {
     Fail(where, "must be an integer in [1, " + std::to_string(max_modes) +
                     "] (1 ≤ r ≤ 2n for this rotor), got " + std::to_string(r));
   }
+}
+
+std::vector<TunableWeight> TunableWeights(const JobSpec& job) {
+  const TuningBounds& b = job.tuning_bounds;
+  const Weights& w = job.weights;
+  return {{"displacement_ref", b.displacement_ref, w.displacement_ref},
+          {"velocity_ref", b.velocity_ref, w.velocity_ref},
+          {"current_ref", b.current_ref, w.current_ref},
+          {"sensor_noise", b.sensor_noise, w.sensor_noise}};
 }
 
 }  // namespace gyrosyn::synthesis

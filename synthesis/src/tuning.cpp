@@ -161,18 +161,9 @@ std::string ToString(TuningObjective o) {
 }
 
 std::vector<TunedWeight> TunedWeights(const JobSpec& job) {
-  const struct {
-    const char* name;
-    const std::optional<WeightBounds>& bounds;
-    double start;
-  } items[] = {
-      {"displacement_ref", job.tuning_bounds.displacement_ref, job.weights.displacement_ref},
-      {"velocity_ref", job.tuning_bounds.velocity_ref, job.weights.velocity_ref},
-      {"current_ref", job.tuning_bounds.current_ref, job.weights.current_ref},
-      {"sensor_noise", job.tuning_bounds.sensor_noise, job.weights.sensor_noise}};
   const bool defaults = !job.tuning_bounds.any();
   std::vector<TunedWeight> tuned;
-  for (const auto& item : items) {
+  for (const TunableWeight& item : TunableWeights(job)) {
     if (defaults) {
       tuned.push_back(
           {item.name, item.start, item.start / kDefaultSpan, item.start * kDefaultSpan});

@@ -20,6 +20,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -87,6 +88,15 @@ struct JobSpec {
   /// ParseJobToml). `rotor` is written as stored: make it absolute before writing elsewhere.
   std::string ToToml() const;
 };
+
+/// The four tunable weights in a fixed order (displacement_ref, velocity_ref, current_ref,
+/// sensor_noise): key name under [weights]/[tuning], [tuning] bounds if any, [weights] start.
+struct TunableWeight {
+  const char* name;
+  std::optional<WeightBounds> bounds;
+  double start;
+};
+std::vector<TunableWeight> TunableWeights(const JobSpec& job);
 
 /// Parses job TOML text. `source` names the file in messages; relative `rotor` paths are
 /// resolved against `base_dir` (empty = current directory).
