@@ -125,12 +125,13 @@ class RunCommand : public Command {
 
     std::vector<RotorRun> runs;
     if (job.rotor.empty()) {
-      runs.push_back({"mbc500", "MBC500 stand-in (paper Fig. 4)", fs::path(out_) / "mbc500"});
       runs.push_back(
-          {"mbc500_heavy", "Heavy-disk rotor (paper Fig. 5)", fs::path(out_) / "mbc500_heavy"});
+          {"mbc500", "MBC500 stand-in (paper Fig. 4)", fs::path(out_) / "mbc500", "", 0});
+      runs.push_back({"mbc500_heavy", "Heavy-disk rotor (paper Fig. 5)",
+                      fs::path(out_) / "mbc500_heavy", "", 0});
     } else {
       const model::RotorSpec spec = model::LoadRotorSpec(job.rotor);
-      runs.push_back({spec.name, "Rotor " + spec.name, fs::path(out_) / spec.name});
+      runs.push_back({spec.name, "Rotor " + spec.name, fs::path(out_) / spec.name, "", 0});
     }
 
     for (RotorRun& run : runs) {
