@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -47,5 +48,29 @@ inline std::filesystem::path TempDir(const std::string& tag, const std::string& 
   fs::create_directories(dir);
   return dir;
 }
+
+/// A fresh folder TMP/gyrosyn_TAG_PID_N (N counts per process), removed with the object.
+class ScopedTempDir {
+ public:
+  explicit ScopedTempDir(const std::string& tag) {
+    namespace fs = std::filesystem;
+    static std::atomic<int> counter{0};
+    path_ = (fs::temp_directory_path() / ("gyrosyn_" + tag + "_" + std::to_string(::getpid()) +
+                                          "_" + std::to_string(counter++)))
+                .string();
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScopedTempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScopedTempDir(const ScopedTempDir&) = delete;
+  ScopedTempDir& operator=(const ScopedTempDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 }  // namespace gyrosyn::cli_test

@@ -15,6 +15,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cli_test_util.h"
+
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/synthesis/gain_table.h"
 #include "gyrosyn/synthesis/output.h"
@@ -28,24 +30,9 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 
 /// A fresh folder, removed at the end of the test.
-class TempDir {
+class TempDir : public gyrosyn::cli_test::ScopedTempDir {
  public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = (fs::temp_directory_path() / ("gyrosyn_job_service_test_" + std::to_string(::getpid()) +
-                                          "_" + std::to_string(counter++)))
-                .string();
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : ScopedTempDir("job_service_test") {}
 };
 
 /// A small job (r = 2, 5 grid points, native solver): well under a second.
@@ -202,8 +189,8 @@ TEST(JobServiceTest, BadJobsAreRefusedWithTheCliMessages) {
 TEST(JobServiceTest, RotorKeyNeverReachesServerPaths) {
   TempDir dir, rotors;
   JobServiceOptions options = Options(dir.path(), 0);
-  for (const std::string& rotor : {"../../etc/passwd", "/etc/passwd", "model/rotors/mbc500.toml",
-                                   "..toml", "a/b.toml", "mbc500.toml"}) {
+  for (const std::string rotor : {"../../etc/passwd", "/etc/passwd", "model/rotors/mbc500.toml",
+                                  "..toml", "a/b.toml", "mbc500.toml"}) {
     JobService service(options);
     const std::string why = SubmitError(service, json{{"rotor", rotor}}.dump());
     EXPECT_THAT(why, HasSubstr("request body: key 'rotor'")) << rotor;

@@ -21,7 +21,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "cli_test_util.h"
 
 #include "gyrosyn/synthesis/job.h"
 #include "gyrosyn/synthesis/pipeline.h"
@@ -35,24 +37,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
 
-class TempDir {
+/// A fresh folder, removed at the end of the test.
+class TempDir : public gyrosyn::cli_test::ScopedTempDir {
  public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = (fs::temp_directory_path() /
-             ("gyrosyn_serve_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++)))
-                .string();
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : ScopedTempDir("serve_test") {}
 };
 
 /// The server as a child process; SIGKILLed and reaped when it goes out of scope, whatever the
