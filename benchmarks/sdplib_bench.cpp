@@ -2,6 +2,10 @@
 //
 //   OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 build/benchmarks/sdplib_bench [problem ...]
 //       [--solvers ipopt,newton,csdp,sdpa,dsdp] [--out benchmarks/results/sdplib.md]
+//       [--repeat N] [--ipopt-option NAME=VALUE ...] [--verbose]
+//
+// --ipopt-option passes an Ipopt option to the ipopt backend (SdpOptions::backend_options, e.g.
+// --ipopt-option print_level=5); --verbose prints the backends' logs to stderr.
 //
 // rel.err = |cᵀx − opt| / |opt| against SDPLIB's published optimum (for hinf, which SDPLIB gives
 // to 3–6 digits only, also against CSDP's value from ../shared/sdplib/BASELINES.md). `seconds`
@@ -94,6 +98,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> solvers = {"ipopt", "newton", "csdp", "sdpa", "dsdp"};
   std::string out_path = std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/results/sdplib.md";
   int repeat = 1;
+  bool verbose = false;
+  std::map<std::string, std::string> backend_options;  // ipopt only
   const std::string machine = MachineLine();
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -103,6 +109,16 @@ int main(int argc, char** argv) {
       solvers = Split(argv[++i]);
     } else if (arg == "--out" && i + 1 < argc) {
       out_path = argv[++i];
+    } else if (arg == "--ipopt-option" && i + 1 < argc) {
+      const std::string option = argv[++i];
+      const size_t eq = option.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        std::cerr << "--ipopt-option expects NAME=VALUE, got '" << option << "'\n";
+        return 2;
+      }
+      backend_options[option.substr(0, eq)] = option.substr(eq + 1);
+    } else if (arg == "--verbose") {
+      verbose = true;
     } else {
       problems.push_back(arg);
     }
@@ -143,6 +159,8 @@ int main(int argc, char** argv) {
         continue;
       }
       gyrosyn::solvers::SdpOptions options;
+      options.verbose = verbose;
+      if (s == "ipopt") options.backend_options = backend_options;
       SdpResult r;
       double cpu = std::numeric_limits<double>::infinity();
       double wall = std::numeric_limits<double>::infinity();

@@ -1,7 +1,10 @@
 // Ipopt centring for the barrier method (backend "ipopt").
 #include "ipopt_tnlp_internal.h"
 
+#include <algorithm>
+#include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <map>
@@ -9,10 +12,148 @@
 #include <string>
 
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
+#include <IpIteratesVector.hpp>
 #include <IpSolveStatistics.hpp>
+#include <IpTNLPAdapter.hpp>
+
+#include "barrier_internal.h"
 
 namespace gyrosyn::solvers {
 namespace internal {
+
+// ---------------------------------------------------------------------------------------------
+// DenseNewtonSystem
+
+bool DenseNewtonSystem::FactorizeAndSolve(const Eigen::MatrixXd& lower, const Eigen::VectorXd& rhs,
+                                          Eigen::VectorXd* sol) {
+  ++generation_;
+  ++factorizations_;
+  valid_ = false;
+  matrix_ = lower;
+  scaled_ = lower;
+  if (!SolveEquilibrated(&scaled_, rhs, sol, &llt_, &scale_)) return false;
+  valid_ = true;
+  return true;
+}
+
+bool DenseNewtonSystem::Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* sol) const {
+  assert(valid_);
+  return SolveFactored(scaled_, llt_, scale_, rhs, sol);
+}
+
+bool DenseNewtonSystem::Holds(const Eigen::MatrixXd& lower) const {
+  if (!valid_ || lower.rows() != matrix_.rows() || lower.cols() != matrix_.cols()) return false;
+  const Eigen::Index n = matrix_.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (lower.col(j).tail(n - j) != matrix_.col(j).tail(n - j)) return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// DenseAugSystemSolver
+
+bool DenseAugSystemSolver::InitializeImpl(const Ipopt::OptionsList&, const std::string&) {
+  have_key_ = false;
+  factorized_ = false;
+  negative_eigenvalues_ = 0;
+  return true;
+}
+
+bool DenseAugSystemSolver::BuildMatrix(const Ipopt::SymMatrix* W, double W_factor,
+                                       const Ipopt::Vector* D_x, double delta_x, int n) {
+  matrix_.setZero(n, n);
+  if (W != nullptr && W_factor != 0.0) {
+    const Ipopt::Index nnz = Ipopt::TripletHelper::GetNumberEntries(*W);
+    rows_.resize(static_cast<size_t>(nnz));
+    cols_.resize(static_cast<size_t>(nnz));
+    values_.resize(static_cast<size_t>(nnz));
+    Ipopt::TripletHelper::FillRowCol(nnz, *W, rows_.data(), cols_.data());
+    Ipopt::TripletHelper::FillValues(nnz, *W, values_.data());
+    for (Ipopt::Index k = 0; k < nnz; ++k) {
+      const Ipopt::Index i = rows_[k] - 1, j = cols_[k] - 1;  // 1-based triplets
+      if (i < 0 || i >= n || j < 0 || j >= n) {
+        error_ = "Hessian triplet (" + std::to_string(rows_[k]) + ", " + std::to_string(cols_[k]) +
+                 ") outside 1.." + std::to_string(n);
+        return false;
+      }
+      matrix_(std::max(i, j), std::min(i, j)) += W_factor * values_[k];
+    }
+  }
+  if (D_x != nullptr) {
+    diagonal_.resize(n);
+    Ipopt::TripletHelper::FillValuesFromVector(n, *D_x, diagonal_.data());
+    matrix_.diagonal() += diagonal_;
+  }
+  if (delta_x != 0.0) matrix_.diagonal().array() += delta_x;
+  return true;
+}
+
+Ipopt::ESymSolverStatus DenseAugSystemSolver::Solve(
+    const Ipopt::SymMatrix* W, double W_factor, const Ipopt::Vector* D_x, double delta_x,
+    const Ipopt::Vector*, double, const Ipopt::Matrix* J_c, const Ipopt::Vector*, double,
+    const Ipopt::Matrix* J_d, const Ipopt::Vector*, double, const Ipopt::Vector& rhs_x,
+    const Ipopt::Vector& rhs_s, const Ipopt::Vector& rhs_c, const Ipopt::Vector& rhs_d,
+    Ipopt::Vector& sol_x, Ipopt::Vector&, Ipopt::Vector&, Ipopt::Vector&, bool check_NegEVals,
+    Ipopt::Index numberOfNegEVals) {
+  try {
+    ++solves_;
+    const int n = rhs_x.Dim();
+    if (rhs_s.Dim() != 0 || rhs_c.Dim() != 0 || rhs_d.Dim() != 0 ||
+        (J_c != nullptr && J_c->NRows() != 0) || (J_d != nullptr && J_d->NRows() != 0)) {
+      error_ = "the dense centring solver handles problems without constraints only";
+      return Ipopt::SYMSOLVER_FATAL_ERROR;
+    }
+    rhs_.resize(n);
+    Ipopt::TripletHelper::FillValuesFromVector(n, rhs_x, rhs_.data());
+    Key key;
+    key.w = W;
+    key.w_tag = W != nullptr ? W->GetTag() : 0;
+    key.w_factor = W_factor;
+    key.d = D_x;
+    key.d_tag = D_x != nullptr ? D_x->GetTag() : 0;
+    key.delta = delta_x;
+    key.generation = system_->generation();
+    const auto singular = [&]() {
+      ++indefinite_;
+      negative_eigenvalues_ = numberOfNegEVals + 1;
+      return check_NegEVals ? Ipopt::SYMSOLVER_WRONG_INERTIA : Ipopt::SYMSOLVER_SINGULAR;
+    };
+    if (!(have_key_ && key == key_)) {
+      if (!BuildMatrix(W, W_factor, D_x, delta_x, n)) return Ipopt::SYMSOLVER_FATAL_ERROR;
+      if (system_->Holds(matrix_)) {
+        factorized_ = true;
+        key_ = key;
+        have_key_ = true;
+      } else {
+        ++factorizations_;
+        factorized_ = system_->FactorizeAndSolve(matrix_, rhs_, &sol_);
+        key.generation = system_->generation();
+        key_ = key;
+        have_key_ = true;
+        if (!factorized_) return singular();
+        negative_eigenvalues_ = 0;
+        Ipopt::TripletHelper::PutValuesInVector(n, sol_.data(), sol_x);
+        return Ipopt::SYMSOLVER_SUCCESS;
+      }
+    }
+    if (!factorized_) return singular();
+    negative_eigenvalues_ = 0;
+    if (!system_->Solve(rhs_, &sol_)) return singular();
+    Ipopt::TripletHelper::PutValuesInVector(n, sol_.data(), sol_x);
+    return Ipopt::SYMSOLVER_SUCCESS;
+  } catch (const std::exception& e) {
+    error_ = e.what();
+    return Ipopt::SYMSOLVER_FATAL_ERROR;
+  } catch (...) {
+    error_ = "unknown exception in the dense augmented-system solver";
+    return Ipopt::SYMSOLVER_FATAL_ERROR;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// CenteringTnlp
 
 void CenteringTnlp::Setup(LmiBarrier* barrier, const Eigen::VectorXd* c, double t,
                           double decrement_tolerance, const Eigen::VectorXd& x,
@@ -27,6 +168,8 @@ void CenteringTnlp::Setup(LmiBarrier* barrier, const Eigen::VectorXd* c, double 
   cache_valid_ = false;
   centered_ = stopped_ = false;
   decrement_ = std::nan("");
+  generation_at_stop_ = 0;
+  hessian_evaluations_ = 0;
   error_.clear();
 }
 
@@ -86,6 +229,7 @@ bool CenteringTnlp::EvaluateDerivatives(const Ipopt::Number* x) {
   if (cache_valid_ && cached_x_ == xv) return true;
   double phi = 0.0;
   cache_valid_ = false;
+  ++hessian_evaluations_;
   if (!barrier_->Evaluate(xv, 0.0, &phi, &gradient_, &hessian_)) return false;
   gradient_.noalias() += t_ * *c_;
   cached_x_ = xv;
@@ -150,7 +294,7 @@ void CenteringTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const
                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
                                       const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
   try {
-    if (stopped_) return;  // keep the point that satisfied the stop predicate
+    if (stopped_ || centered_) return;  // keep the point the callback accepted
     const Eigen::Map<const Eigen::VectorXd> xv(x, n);
     double phi = 0.0;
     if (barrier_->Evaluate(xv, 0.0, &phi, nullptr, nullptr)) solution_ = xv;
@@ -159,28 +303,39 @@ void CenteringTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const
   }
 }
 
-bool CenteringTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt::Number,
+bool CenteringTnlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                                          Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
+                                          Ipopt::Number, Ipopt::Number, Ipopt::Index,
+                                          const Ipopt::IpoptData* ip_data,
                                           Ipopt::IpoptCalculatedQuantities*) {
   try {
     if (stopped_) return false;
-    // The current iterate is the last point whose gradient was evaluated (the cache).
-    if (!cache_valid_) return true;
-    // Equilibrated (D H D, D = diag(H)^−½) LDLT: H is badly scaled late on the path.
+    if (mode != Ipopt::RegularMode) return true;  // restoration: its iterates are not ours
+    // Ipopt's current iterate (no fixed variables and no scaling: its x is ours); the
+    // derivatives there are usually cached already (Ipopt evaluated W and ∇f for this iterate).
     const int n = barrier_->num_vars();
-    scale_ = hessian_.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-    scaled_ = hessian_.triangularView<Eigen::Lower>();
-    scaled_ = scale_.asDiagonal() * scaled_ * scale_.asDiagonal();
-    ldlt_.compute(scaled_);
-    if (ldlt_.info() != Eigen::Success) return true;
-    const Eigen::VectorXd sg = gradient_.cwiseProduct(scale_);
-    decrement_ = std::sqrt(std::abs(sg.dot(ldlt_.solve(sg))));
-    (void)n;
-    if (decrement_ <= decrement_tolerance_) {
+    bool have_point = false;
+    if (ip_data != nullptr && Ipopt::IsValid(ip_data->curr())) {
+      const Ipopt::SmartPtr<const Ipopt::Vector> x = ip_data->curr()->x();
+      if (Ipopt::IsValid(x) && x->Dim() == n) {
+        x_current_.resize(n);
+        Ipopt::TripletHelper::FillValuesFromVector(n, *x, x_current_.data());
+        have_point = EvaluateDerivatives(x_current_.data());
+      }
+    }
+    if (!have_point && !cache_valid_) return true;
+    rhs_ = -gradient_;
+    if (!system_->FactorizeAndSolve(hessian_, rhs_, &step_)) {
+      decrement_ = std::nan("");
+      return true;
+    }
+    decrement_ = std::sqrt(std::abs(gradient_.dot(step_)));
+    const bool stagnated = iter >= kStagnationSteps && decrement_ < kStagnationDecrement;
+    if (decrement_ <= decrement_tolerance_ || stagnated) {
       centered_ = true;
       solution_ = cached_x_;
+      generation_at_stop_ = system_->generation();
       return false;
     }
     return true;
@@ -251,8 +406,10 @@ class IpoptCentering final : public CenteringSolver {
       : options_(std::move(options)), verbose_(verbose) {}
   ~IpoptCentering() override {
     std::lock_guard<std::mutex> lock(IpoptMutex());
-    tnlp_ = nullptr;
+    nlp_ = nullptr;
     app_ = nullptr;
+    tnlp_ = nullptr;
+    aug_solver_ = nullptr;
   }
 
   std::string name() const override { return "ipopt"; }
@@ -262,34 +419,71 @@ class IpoptCentering final : public CenteringSolver {
                          const std::function<bool(const Eigen::VectorXd&)>& stop) override {
     std::lock_guard<std::mutex> lock(IpoptMutex());
     CenteringResult result;
+    system_valid_ = false;
     if (!EnsureApplication(&result.message)) {
       result.status = CenteringResult::Status::kFailed;
       return result;
     }
     tnlp_->Setup(&barrier, &c, t, decrement_tolerance, *x, &stop);
+    const int factorizations_before = system_.factorizations();
+    const int aug_factorizations_before = aug_solver_->factorizations();
+    const int indefinite_before = aug_solver_->indefinite();
+    const int solves_before = aug_solver_->solves();
     app_->Options()->SetIntegerValue("max_iter", max_iterations);
     app_->Options()->SetNumericValue("diverging_iterates_tol",
                                      1e12 * (1.0 + x->lpNorm<Eigen::Infinity>()));
-    // Ipopt's structure (n, nnz) is fixed between ReOptimizeTNLP calls: re-set up when the
+    // Ipopt's structure (n, nnz) is fixed between re-optimisations: set up again when the
     // barrier changes (phase I has one more variable).
-    Ipopt::ApplicationReturnStatus status;
-    if (last_barrier_ == &barrier && last_n_ == barrier.num_vars()) {
-      status = app_->ReOptimizeTNLP(tnlp_);
-    } else {
-      status = app_->OptimizeTNLP(tnlp_);
-      last_barrier_ = &barrier;
-      last_n_ = barrier.num_vars();
+    const bool same_problem = last_barrier_ == &barrier && last_n_ == barrier.num_vars();
+    Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
+    try {
+      if (dense_) {
+        if (same_problem && Ipopt::IsValid(nlp_)) {
+          status = app_->ReOptimizeNLP(nlp_);
+        } else {
+          nlp_ = new Ipopt::TNLPAdapter(Ipopt::GetRawPtr(tnlp_), Ipopt::ConstPtr(app_->Jnlst()));
+          Ipopt::SmartPtr<Ipopt::AlgorithmBuilder> builder =
+              new Ipopt::AlgorithmBuilder(Ipopt::GetRawPtr(aug_solver_));
+          status = app_->OptimizeNLP(nlp_, builder);
+        }
+      } else if (same_problem) {
+        status = app_->ReOptimizeTNLP(tnlp_);
+      } else {
+        status = app_->OptimizeTNLP(tnlp_);
+      }
+    } catch (...) {
+      // Ipopt's own exceptions (e.g. a re-optimisation after a failed set-up) are not
+      // std::exceptions; start afresh next time.
+      nlp_ = nullptr;
+      last_barrier_ = nullptr;
+      last_n_ = -1;
+      result.status = CenteringResult::Status::kFailed;
+      result.message = "Ipopt threw an exception";
+      return result;
     }
+    last_barrier_ = &barrier;
+    last_n_ = barrier.num_vars();
     result.backend_status = ToString(status);
     if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app_->Statistics(); IsValid(stats)) {
       result.iterations = stats->IterationCount();
     }
     result.decrement = tnlp_->decrement();
     *x = tnlp_->solution();
+    if (verbose_) {
+      std::fprintf(stderr,
+                   "[ipopt] centring: %s, %d iterations, %d Hessian evaluations, %d Cholesky "
+                   "factorisations (%d by the linear solver, %d indefinite), %d linear solves\n",
+                   result.backend_status.c_str(), result.iterations, tnlp_->hessian_evaluations(),
+                   system_.factorizations() - factorizations_before,
+                   aug_solver_->factorizations() - aug_factorizations_before,
+                   aug_solver_->indefinite() - indefinite_before,
+                   aug_solver_->solves() - solves_before);
+    }
     if (tnlp_->stopped()) {
       result.status = CenteringResult::Status::kStopped;
     } else if (tnlp_->centered()) {
       result.status = CenteringResult::Status::kCentered;
+      system_valid_ = system_.valid() && system_.generation() == tnlp_->system_generation();
     } else if (status == Ipopt::Diverging_Iterates) {
       result.status = CenteringResult::Status::kDiverging;
       result.message = "Ipopt: Diverging_Iterates";
@@ -301,8 +495,18 @@ class IpoptCentering final : public CenteringSolver {
       result.status = CenteringResult::Status::kFailed;
       result.message = "Ipopt returned " + result.backend_status;
       if (!tnlp_->error().empty()) result.message += " (" + tnlp_->error() + ")";
+      if (dense_ && !aug_solver_->error().empty())
+        result.message += " (" + aug_solver_->error() + ")";
     }
     return result;
+  }
+
+  bool LastNewtonSystem(const Eigen::VectorXd& c, Eigen::VectorXd* step,
+                        Eigen::VectorXd* tangent) override {
+    if (!system_valid_ || c.size() != tnlp_->step().size()) return false;
+    if (!system_.valid() || system_.generation() != tnlp_->system_generation()) return false;
+    *step = tnlp_->step();
+    return system_.Solve(c, tangent);
   }
 
  private:
@@ -317,6 +521,20 @@ class IpoptCentering final : public CenteringSolver {
     opts->SetNumericValue("tol", 1e-14);
     opts->SetNumericValue("acceptable_tol", 1e-14);
     opts->SetStringValue("hessian_approximation", "exact");
+    // The dense Cholesky of DenseAugSystemSolver (see ipopt_tnlp_internal.h); the option
+    // linear_solver = mumps selects Ipopt's own MUMPS path instead.
+    const auto chosen = options_.find("linear_solver");
+    if (chosen == options_.end() || chosen->second == "custom") {
+      opts->SetStringValue("linear_solver", "custom");
+      // DenseAugSystemSolver refines its solutions against the equilibrated Hessian itself.
+      // Ipopt's own test of the unscaled residual is meaningless for this badly scaled matrix
+      // late on the path: it "pretends singular" and adds δ_x·I (δ_x ≥ 1e-4), which wrecks the
+      // step (control5: 86 instead of 65 iterations). So: no further refinement, and only
+      // the solver's inertia (a failed Cholesky) triggers Ipopt's regularisation.
+      opts->SetIntegerValue("min_refinement_steps", 0);
+      opts->SetNumericValue("residual_ratio_max", 1e300);
+      opts->SetNumericValue("residual_ratio_singular", 1e300);
+    }
     for (const auto& [name, value] : options_) {
       if (!SetOption(opts, name, value)) {
         *error = "invalid Ipopt option " + name + " = '" + value + "'";
@@ -329,7 +547,11 @@ class IpoptCentering final : public CenteringSolver {
       app_ = nullptr;
       return false;
     }
-    tnlp_ = new CenteringTnlp();
+    std::string linear_solver;
+    opts->GetStringValue("linear_solver", linear_solver, "");
+    dense_ = linear_solver == "custom";
+    tnlp_ = new CenteringTnlp(&system_);
+    aug_solver_ = new DenseAugSystemSolver(&system_);
     return true;
   }
 
@@ -349,8 +571,14 @@ class IpoptCentering final : public CenteringSolver {
 
   std::map<std::string, std::string> options_;
   bool verbose_;
+  // Declared before the Ipopt objects that point to it, so that it is destroyed after them.
+  DenseNewtonSystem system_;
+  bool system_valid_ = false;  // system_ holds H at the x the last Center() returned
+  bool dense_ = true;          // linear_solver = custom (DenseAugSystemSolver)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
   Ipopt::SmartPtr<CenteringTnlp> tnlp_;
+  Ipopt::SmartPtr<DenseAugSystemSolver> aug_solver_;
+  Ipopt::SmartPtr<Ipopt::NLP> nlp_;
   const LmiBarrier* last_barrier_ = nullptr;
   int last_n_ = -1;
 };
