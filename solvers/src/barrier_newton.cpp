@@ -1,6 +1,12 @@
 // Damped Newton centring for the barrier method: minimise t·cᵀx + φ(x).
+//
+// The Newton system H d = −(t·c + ∇φ) is solved densely (Eigen LLT) or, when the barrier reports
+// a sparse Hessian structure and NewtonLinearSolver says so, by CHOLMOD: the structure is
+// analysed (fill-reducing ordering, symbolic factor) once per barrier and only the numeric
+// factorisation is repeated per Newton iteration; H is then never stored densely.
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "barrier_internal.h"
 #include "gyrosyn/solvers/barrier.h"
@@ -10,24 +16,27 @@ namespace {
 
 class NewtonCentering final : public CenteringSolver {
  public:
+  explicit NewtonCentering(const NewtonLinearSolver& linear_solver) : system_(linear_solver) {}
+
   std::string name() const override { return "newton"; }
 
   CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
                          double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
                          const std::function<bool(const Eigen::VectorXd&)>& stop) override {
     CenteringResult result;
-    const int m = barrier.num_vars();
     const double x0_norm = x->lpNorm<Eigen::Infinity>();
     double phi = 0.0;
     system_valid_ = false;
     for (int it = 0; it < max_iterations; ++it) {
-      if (!barrier.Evaluate(*x, 0.0, &phi, &g_, &H_)) {
+      const bool inside = system_.Evaluate(barrier, *x, &phi, &g_);
+      result.backend_status = system_.status();
+      if (!inside) {
         result.status = CenteringResult::Status::kFailed;
         result.message = "centring started outside the cone";
         return result;
       }
       g_.noalias() += t * c;
-      if (!SolveNewtonSystem(m)) {
+      if (!system_.FactorizeAndSolve(-g_, &d_)) {
         result.status = CenteringResult::Status::kFailed;
         result.message = "Newton system could not be factorised";
         return result;
@@ -46,7 +55,7 @@ class NewtonCentering final : public CenteringSolver {
       const bool stagnated = it >= kStagnationSteps && decrement < 0.9;
       if (decrement <= decrement_tolerance || stagnated) {
         result.status = CenteringResult::Status::kCentered;
-        system_valid_ = true;  // H_, llt_, scale_ and d_ belong to the returned *x
+        system_valid_ = true;  // system_'s factorisation and d_ belong to the returned *x
         return result;
       }
       // Backtracking (Armijo) on f(x + αd) − f(x) = α t cᵀd + φ(x + αd) − φ(x), computed as a
@@ -92,26 +101,31 @@ class NewtonCentering final : public CenteringSolver {
                         Eigen::VectorXd* tangent) override {
     if (!system_valid_ || c.size() != d_.size()) return false;
     *step = d_;
-    return internal::SolveFactored(H_, llt_, scale_, c, tangent);
+    return system_.Solve(c, tangent);
   }
 
  private:
-  bool SolveNewtonSystem(int /*m*/) {
-    return internal::SolveEquilibrated(&H_, -g_, &d_, &llt_, &scale_);
-  }
-
   static constexpr int kStagnationSteps = 6;
   bool system_valid_ = false;
-  Eigen::VectorXd scale_;
+  internal::HessianFactorization system_;
   Eigen::VectorXd g_, d_, trial_;
-  Eigen::MatrixXd H_;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
 };
 
 }  // namespace
 
+NewtonLinearSolver::Kind ParseNewtonLinearSolver(const std::string& name, const std::string& what) {
+  if (name == "auto") return NewtonLinearSolver::Kind::kAuto;
+  if (name == "dense") return NewtonLinearSolver::Kind::kDense;
+  if (name == "sparse") return NewtonLinearSolver::Kind::kSparse;
+  throw std::invalid_argument(what + ": '" + name + "' is not one of auto, dense, sparse");
+}
+
 std::unique_ptr<CenteringSolver> MakeNewtonCentering() {
-  return std::make_unique<NewtonCentering>();
+  return std::make_unique<NewtonCentering>(NewtonLinearSolver{});
+}
+
+std::unique_ptr<CenteringSolver> MakeNewtonCentering(const NewtonLinearSolver& linear_solver) {
+  return std::make_unique<NewtonCentering>(linear_solver);
 }
 
 }  // namespace gyrosyn::solvers

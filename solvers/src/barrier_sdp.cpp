@@ -29,6 +29,21 @@ void LmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd*
   }
 }
 
+bool LmiBarrier::EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                double* value, Eigen::VectorXd* gradient,
+                                Eigen::SparseMatrix<double>* hessian) {
+  if (hessian == nullptr) return Evaluate(x, shift, value, gradient, nullptr);
+  assert(hessian->isCompressed() && hessian->rows() == num_vars());
+  Eigen::MatrixXd dense;
+  if (!Evaluate(x, shift, value, gradient, &dense)) return false;
+  for (int c = 0; c < hessian->outerSize(); ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(*hessian, c); it; ++it) {
+      it.valueRef() = dense(it.row(), c);
+    }
+  }
+  return true;
+}
+
 // ---------------------------------------------------------------------------------------------
 // SdpLmiBarrier
 
@@ -57,6 +72,12 @@ struct BlockData {
 
   // Diagonal blocks: per row a, the (global var, value) pairs, vars ascending.
   std::vector<std::vector<std::pair<int, double>>> rows;
+
+  // Sparse Hessian (built with the pattern): position in the pattern's values of the entry
+  // (vars[k], vars[i]), i ≤ k, at hpos[k(k+1)/2 + i]; for diagonal blocks, of the entry
+  // (rows[a][p].first, rows[a][q].first), q ≤ p, at hpos[row_offset[a] + p(p+1)/2 + q].
+  std::vector<int> hpos;
+  std::vector<size_t> row_offset;
 
   // Workspace.
   Eigen::MatrixXd F, S, G, P, Q, M;
@@ -101,11 +122,143 @@ void BuildCover(int dim, const std::vector<int>& rr, const std::vector<int>& cc,
   u->setFromTriplets(trip.begin(), trip.end());
 }
 
+// Where the Hessian contributions of a block go: a dense lower triangle ...
+struct DenseSink {
+  double* data;
+  Eigen::Index ld;
+  void Clear(int m) {
+    for (int c = 0; c < m; ++c) std::fill(data + c * ld + c, data + c * ld + m, 0.0);
+  }
+  // H(vars[k], vars[i]) += v, i ≤ k.
+  void Add(const BlockData& b, int k, int i, double v) const {
+    data[b.vars[k] + ld * b.vars[i]] += v;
+  }
+  // H(rows[a][p].var, rows[a][q].var) += v, q ≤ p.
+  void AddDiagonal(const BlockData& b, int a, int p, int q, double v) const {
+    data[b.rows[a][p].first + ld * b.rows[a][q].first] += v;
+  }
+};
+
+// ... or the values of a sparse lower triangle with the barrier's pattern.
+struct SparseSink {
+  double* values;
+  Eigen::Index nnz;
+  void Clear(int /*m*/) { std::fill(values, values + nnz, 0.0); }
+  void Add(const BlockData& b, int k, int i, double v) const {
+    values[b.hpos[static_cast<size_t>(k) * (k + 1) / 2 + i]] += v;
+  }
+  void AddDiagonal(const BlockData& b, int a, int p, int q, double v) const {
+    values[b.hpos[b.row_offset[a] + static_cast<size_t>(p) * (p + 1) / 2 + q]] += v;
+  }
+};
+
+// Position of entry (row, col) in a compressed lower-triangle pattern (must exist).
+int PatternPosition(const Eigen::SparseMatrix<double>& pattern, int row, int col) {
+  const int* begin = pattern.innerIndexPtr() + pattern.outerIndexPtr()[col];
+  const int* end = pattern.innerIndexPtr() + pattern.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  assert(it != end && *it == row);
+  return static_cast<int>(it - pattern.innerIndexPtr());
+}
+
 }  // namespace
 
 struct SdpLmiBarrier::Impl {
   const SdpProblem* problem = nullptr;
   std::vector<BlockData> blocks;
+  int64_t hessian_nonzeros = -2;  // −2: not counted yet
+  bool pattern_built = false;
+  Eigen::SparseMatrix<double> pattern;
+
+  // Rows of column c (≥ c) of the Hessian structure, unsorted, via the stamp array `mark`.
+  // var_blocks[c]: dense blocks containing c; var_rows[c]: (diagonal block, row) containing c.
+  template <class Visit>
+  void ForEachColumn(const Visit& visit) const {
+    const int m = problem->num_vars();
+    std::vector<std::vector<int>> var_blocks(static_cast<size_t>(m));
+    std::vector<std::vector<std::pair<int, int>>> var_rows(static_cast<size_t>(m));
+    for (size_t j = 0; j < blocks.size(); ++j) {
+      const BlockData& b = blocks[j];
+      if (b.diagonal) {
+        for (int a = 0; a < b.dim; ++a) {
+          for (const auto& entry : b.rows[a]) {
+            var_rows[entry.first].emplace_back(static_cast<int>(j), a);
+          }
+        }
+      } else {
+        for (int v : b.vars) var_blocks[v].push_back(static_cast<int>(j));
+      }
+    }
+    std::vector<int> mark(static_cast<size_t>(m), -1);
+    std::vector<int> rows;
+    for (int c = 0; c < m; ++c) {
+      rows.assign(1, c);
+      mark[c] = c;
+      for (int j : var_blocks[c]) {
+        const std::vector<int>& vars = blocks[j].vars;
+        for (auto it = std::lower_bound(vars.begin(), vars.end(), c); it != vars.end(); ++it) {
+          if (mark[*it] != c) {
+            mark[*it] = c;
+            rows.push_back(*it);
+          }
+        }
+      }
+      for (const auto& [j, a] : var_rows[c]) {
+        for (const auto& entry : blocks[j].rows[a]) {
+          if (entry.first > c && mark[entry.first] != c) {
+            mark[entry.first] = c;
+            rows.push_back(entry.first);
+          }
+        }
+      }
+      visit(c, &rows);
+    }
+  }
+
+  void BuildPattern() {
+    const int m = problem->num_vars();
+    std::vector<int> outer(static_cast<size_t>(m) + 1, 0);
+    std::vector<int> inner;
+    inner.reserve(static_cast<size_t>(std::max<int64_t>(hessian_nonzeros, 0)));
+    ForEachColumn([&](int c, std::vector<int>* rows) {
+      std::sort(rows->begin(), rows->end());
+      inner.insert(inner.end(), rows->begin(), rows->end());
+      outer[c + 1] = static_cast<int>(inner.size());
+    });
+    pattern.resize(m, m);
+    pattern.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+    std::copy(outer.begin(), outer.end(), pattern.outerIndexPtr());
+    std::copy(inner.begin(), inner.end(), pattern.innerIndexPtr());
+    std::fill(pattern.valuePtr(), pattern.valuePtr() + inner.size(), 0.0);
+    for (BlockData& b : blocks) {
+      b.hpos.clear();
+      b.row_offset.clear();
+      if (b.diagonal) {
+        for (int a = 0; a < b.dim; ++a) {
+          b.row_offset.push_back(b.hpos.size());
+          const auto& row = b.rows[a];
+          for (size_t p = 0; p < row.size(); ++p) {
+            for (size_t q = 0; q <= p; ++q) {
+              b.hpos.push_back(PatternPosition(pattern, row[p].first, row[q].first));
+            }
+          }
+        }
+      } else {
+        const size_t nv = b.vars.size();
+        b.hpos.reserve(nv * (nv + 1) / 2);
+        for (size_t k = 0; k < nv; ++k) {
+          for (size_t i = 0; i <= k; ++i) {
+            b.hpos.push_back(PatternPosition(pattern, b.vars[k], b.vars[i]));
+          }
+        }
+      }
+    }
+    pattern_built = true;
+  }
+
+  template <class Sink>
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                Eigen::VectorXd* gradient, Sink* sink);
 };
 
 SdpLmiBarrier::SdpLmiBarrier(const SdpProblem& problem) : impl_(std::make_unique<Impl>()) {
@@ -199,15 +352,51 @@ Eigen::MatrixXd SdpLmiBarrier::BlockValue(int j, const Eigen::Ref<const Eigen::V
 bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
                              double* value, Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) {
   const int m = num_vars();
+  if (!hessian) return impl_->Evaluate<DenseSink>(x, shift, value, gradient, nullptr);
+  if (hessian->rows() != m || hessian->cols() != m) hessian->resize(m, m);
+  DenseSink sink{hessian->data(), hessian->rows()};
+  return impl_->Evaluate(x, shift, value, gradient, &sink);
+}
+
+int64_t SdpLmiBarrier::HessianNonzeros() {
+  if (impl_->hessian_nonzeros == -2) {
+    int64_t count = 0;
+    impl_->ForEachColumn(
+        [&count](int, std::vector<int>* rows) { count += static_cast<int64_t>(rows->size()); });
+    impl_->hessian_nonzeros = count;
+  }
+  return impl_->hessian_nonzeros;
+}
+
+const Eigen::SparseMatrix<double>* SdpLmiBarrier::HessianPattern() {
+  if (!impl_->pattern_built) {
+    HessianNonzeros();
+    impl_->BuildPattern();
+  }
+  return &impl_->pattern;
+}
+
+bool SdpLmiBarrier::EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                   double* value, Eigen::VectorXd* gradient,
+                                   Eigen::SparseMatrix<double>* hessian) {
+  if (!hessian) return impl_->Evaluate<SparseSink>(x, shift, value, gradient, nullptr);
+  HessianPattern();
+  assert(hessian->isCompressed() && hessian->rows() == num_vars() &&
+         hessian->nonZeros() == impl_->pattern.nonZeros());
+  SparseSink sink{hessian->valuePtr(), hessian->nonZeros()};
+  return impl_->Evaluate(x, shift, value, gradient, &sink);
+}
+
+template <class Sink>
+bool SdpLmiBarrier::Impl::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                   double* value, Eigen::VectorXd* gradient, Sink* sink) {
+  const int m = problem->num_vars();
   assert(x.size() == m);
   if (gradient) gradient->setZero(m);
-  if (hessian) {
-    if (hessian->rows() != m || hessian->cols() != m) hessian->resize(m, m);
-    hessian->template triangularView<Eigen::Lower>().setZero();
-  }
+  if (sink) sink->Clear(m);
   double phi = 0.0;
-  const bool need_inverse = gradient != nullptr || hessian != nullptr;
-  for (BlockData& b : impl_->blocks) {
+  const bool need_inverse = gradient != nullptr || sink != nullptr;
+  for (BlockData& b : blocks) {
     const int n = b.dim;
     const int nv = static_cast<int>(b.vars.size());
     if (b.diagonal) {
@@ -226,15 +415,14 @@ bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double 
           for (const auto& [var, v] : b.rows[a]) (*gradient)(var) -= v * b.s_diag(a);
         }
       }
-      if (hessian) {
+      if (sink) {
         for (int a = 0; a < n; ++a) {
           const double s2 = b.s_diag(a) * b.s_diag(a);
           const auto& row = b.rows[a];
-          for (size_t p = 0; p < row.size(); ++p) {
+          const int len = static_cast<int>(row.size());
+          for (int p = 0; p < len; ++p) {
             const double vp = row[p].second * s2;
-            for (size_t q = 0; q <= p; ++q) {
-              (*hessian)(row[p].first, row[q].first) += vp * row[q].second;
-            }
+            for (int q = 0; q <= p; ++q) sink->AddDiagonal(b, a, p, q, vp * row[q].second);
           }
         }
       }
@@ -270,7 +458,7 @@ bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double 
         (*gradient)(b.vars[k]) -= acc;
       }
     }
-    if (!hessian) continue;
+    if (!sink) continue;
     const double* g = b.G.data();
     for (int k = 0; k < nv; ++k) {
       // G = S F_k S.
@@ -290,12 +478,9 @@ bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double 
         b.G.noalias() = b.S * b.M;
       }
       // H(vars[k], vars[i]) += Σ_{(a,b)∈F_i} weight·G[a,b] for i ≤ k (lower triangle).
-      double* __restrict hrow = hessian->data() + b.vars[k];
-      const Eigen::Index ld = hessian->rows();
       const int* __restrict start = b.start.data();
       const int* __restrict idx = b.idx.data();
       const double* __restrict weight = b.weight.data();
-      const int* __restrict vars = b.vars.data();
       for (int i = 0; i <= k; ++i) {
         double acc0 = 0.0, acc1 = 0.0;
         int t = start[i];
@@ -305,7 +490,7 @@ bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double 
           acc1 += weight[t + 1] * g[idx[t + 1]];
         }
         if (t < end) acc0 += weight[t] * g[idx[t]];
-        hrow[ld * vars[i]] += acc0 + acc1;
+        sink->Add(b, k, i, acc0 + acc1);
       }
     }
   }
@@ -357,53 +542,141 @@ Eigen::MatrixXd ShiftedLmiBarrier::BlockValue(int j,
   return value;
 }
 
-bool ShiftedLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
-                                 double* value, Eigen::VectorXd* gradient,
-                                 Eigen::MatrixXd* hessian) {
+namespace {
+
+// −Σ_i log(R² − (x_i − x0_i)²), or false outside the box (R ≤ 0: no box).
+bool BoxValue(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::VectorXd& center,
+              double radius, int m, double* value) {
+  *value = 0.0;
+  if (radius <= 0.0) return true;
+  for (int i = 0; i < m; ++i) {
+    const double dx = x(i) - center(i);
+    const double slack = radius * radius - dx * dx;
+    if (!(slack > 0.0)) return false;
+    *value -= std::log(slack);
+  }
+  return true;
+}
+
+// Second derivative of −log(R² − dx²): 2/(R² − dx²) + 4dx²/(R² − dx²)².
+double BoxCurvature(double dx, double radius) {
+  const double slack = radius * radius - dx * dx;
+  return 2.0 / slack + 4.0 * dx * dx / (slack * slack);
+}
+
+}  // namespace
+
+void ShiftedLmiBarrier::FinishShifted(const Eigen::Ref<const Eigen::VectorXd>& x, bool need_hessian,
+                                      Eigen::VectorXd* gradient) {
   const int m = base_->num_vars();
-  assert(x.size() == m + 1);
-  double box_value = 0.0;
-  if (radius_ > 0.0) {
-    for (int i = 0; i < m; ++i) {
-      const double dx = x(i) - center_(i);
-      const double slack = radius_ * radius_ - dx * dx;
-      if (!(slack > 0.0)) return false;
-      box_value -= std::log(slack);
-    }
-  }
-  if (!base_->Evaluate(x.head(m), x(m) + shift, value, gradient ? &g_ : nullptr,
-                       hessian ? &h_ : nullptr)) {
-    return false;
-  }
-  *value += box_value;
   if (gradient) {
     gradient->resize(m + 1);
     gradient->head(m) = g_;
     double trace = 0.0;
     for (int j = 0; j < base_->num_blocks(); ++j) trace += base_->inverse(j).trace();
     (*gradient)(m) = -trace;
+    if (radius_ > 0.0) {
+      // d/dx −log(R² − dx²) = 2dx/(R² − dx²).
+      for (int i = 0; i < m; ++i) {
+        const double dx = x(i) - center_(i);
+        (*gradient)(i) += 2.0 * dx / (radius_ * radius_ - dx * dx);
+      }
+    }
   }
-  if (hessian) {
-    hessian->resize(m + 1, m + 1);
-    hessian->topLeftCorner(m, m).template triangularView<Eigen::Lower>() = h_;
-    double hss = 0.0;
+  if (need_hessian) {
+    hss_ = 0.0;
     for (int j = 0; j < base_->num_blocks(); ++j) {
       const Eigen::MatrixXd& S = base_->inverse(j);
       squares_[j].noalias() = S * S;
-      hss += S.squaredNorm();
+      hss_ += S.squaredNorm();
     }
-    base_->Adjoint(squares_, &column_);
-    hessian->row(m).head(m) = column_.transpose();
-    (*hessian)(m, m) = hss;
+    base_->Adjoint(squares_, &column_);  // H(s, x_i) = tr(S² L_i)
   }
-  if (radius_ > 0.0) {
-    // d/dx −log(R² − dx²) = 2dx/(R² − dx²); d² = 2/(R² − dx²) + 4dx²/(R² − dx²)².
-    for (int i = 0; i < m; ++i) {
-      const double dx = x(i) - center_(i);
-      const double slack = radius_ * radius_ - dx * dx;
-      if (gradient) (*gradient)(i) += 2.0 * dx / slack;
-      if (hessian) (*hessian)(i, i) += 2.0 / slack + 4.0 * dx * dx / (slack * slack);
+}
+
+bool ShiftedLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                 double* value, Eigen::VectorXd* gradient,
+                                 Eigen::MatrixXd* hessian) {
+  const int m = base_->num_vars();
+  assert(x.size() == m + 1);
+  double box_value = 0.0;
+  if (!BoxValue(x, center_, radius_, m, &box_value)) return false;
+  if (!base_->Evaluate(x.head(m), x(m) + shift, value, gradient ? &g_ : nullptr,
+                       hessian ? &h_ : nullptr)) {
+    return false;
+  }
+  *value += box_value;
+  FinishShifted(x, hessian != nullptr, gradient);
+  if (hessian) {
+    hessian->resize(m + 1, m + 1);
+    hessian->topLeftCorner(m, m).template triangularView<Eigen::Lower>() = h_;
+    hessian->row(m).head(m) = column_.transpose();
+    (*hessian)(m, m) = hss_;
+    if (radius_ > 0.0) {
+      for (int i = 0; i < m; ++i) (*hessian)(i, i) += BoxCurvature(x(i) - center_(i), radius_);
     }
+  }
+  return true;
+}
+
+int64_t ShiftedLmiBarrier::HessianNonzeros() {
+  const int64_t base = base_->HessianNonzeros();
+  return base < 0 ? -1 : base + base_->num_vars() + 1;
+}
+
+const Eigen::SparseMatrix<double>* ShiftedLmiBarrier::HessianPattern() {
+  if (pattern_.rows() > 0) return &pattern_;
+  const Eigen::SparseMatrix<double>* base = base_->HessianPattern();
+  if (base == nullptr) return nullptr;
+  // Column i < m: the base column, then row m; column m: the diagonal only. The entry at
+  // position p of base column i moves to p + i.
+  const int m = base_->num_vars();
+  base_h_ = *base;
+  pattern_.resize(m + 1, m + 1);
+  pattern_.resizeNonZeros(base->nonZeros() + m + 1);
+  int* outer = pattern_.outerIndexPtr();
+  int* inner = pattern_.innerIndexPtr();
+  const int* base_outer = base->outerIndexPtr();
+  const int* base_inner = base->innerIndexPtr();
+  for (int c = 0; c <= m; ++c) outer[c] = base_outer[std::min(c, m)] + c;
+  outer[m + 1] = outer[m] + 1;
+  for (int c = 0; c < m; ++c) {
+    std::copy(base_inner + base_outer[c], base_inner + base_outer[c + 1], inner + outer[c]);
+    inner[outer[c + 1] - 1] = m;
+  }
+  inner[outer[m]] = m;
+  std::fill(pattern_.valuePtr(), pattern_.valuePtr() + pattern_.nonZeros(), 0.0);
+  return &pattern_;
+}
+
+bool ShiftedLmiBarrier::EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                                       double* value, Eigen::VectorXd* gradient,
+                                       Eigen::SparseMatrix<double>* hessian) {
+  const int m = base_->num_vars();
+  assert(x.size() == m + 1);
+  double box_value = 0.0;
+  if (!BoxValue(x, center_, radius_, m, &box_value)) return false;
+  if (hessian) HessianPattern();
+  assert(hessian == nullptr || (hessian->isCompressed() && hessian->rows() == m + 1 &&
+                                hessian->nonZeros() == pattern_.nonZeros()));
+  if (!base_->EvaluateSparse(x.head(m), x(m) + shift, value, gradient ? &g_ : nullptr,
+                             hessian ? &base_h_ : nullptr)) {
+    return false;
+  }
+  *value += box_value;
+  FinishShifted(x, hessian != nullptr, gradient);
+  if (hessian) {
+    const int* outer = hessian->outerIndexPtr();
+    const int* base_outer = base_h_.outerIndexPtr();
+    double* values = hessian->valuePtr();
+    const double* base_values = base_h_.valuePtr();
+    for (int c = 0; c < m; ++c) {
+      std::copy(base_values + base_outer[c], base_values + base_outer[c + 1], values + outer[c]);
+      values[outer[c + 1] - 1] = column_(c);
+      // The diagonal comes first in its column.
+      if (radius_ > 0.0) values[outer[c]] += BoxCurvature(x(c) - center_(c), radius_);
+    }
+    values[outer[m]] = hss_;
   }
   return true;
 }

@@ -2,6 +2,11 @@
 //
 //   gyrosyn sdp F.dat-s [--solver ipopt|newton|csdp|sdpa|dsdp] [--json] [--tolerance T]
 //                       [--max-iterations N] [--time-limit S] [--option KEY=VALUE]... [--verbose]
+//                       [--linear-solver auto|dense|sparse]
+//
+// --linear-solver (newton only): how the Newton systems are solved — dense Cholesky, CHOLMOD
+// sparse Cholesky, or auto (sparse when the Hessian structure is sparse and m ≥ 200; see
+// NewtonLinearSolver). It is the backend option linear_solver=...; backend_status tells the path.
 //
 // Prints a brief report, or with --json one object:
 //   status          "optimal" | "infeasible" | "unbounded" | "inaccurate" | "error" | "cancelled"
@@ -55,6 +60,10 @@ class SdpCommand final : public Command {
                    "Backend option KEY=VALUE (Ipopt options; CSDP param.csdp keys; SDPA "
                    "parameters; DSDP flags without the dash); repeatable");
     sub.add_flag("--verbose", verbose_, "Print the backend's log to stderr");
+    sub.add_option("--linear-solver", linear_solver_,
+                   "newton only: Newton systems by dense or sparse (CHOLMOD) Cholesky, or auto "
+                   "(sparse for a sparse Hessian with m >= 200)")
+        ->check(CLI::IsMember({"auto", "dense", "sparse"}));
   }
 
   int Run() override {
@@ -70,6 +79,13 @@ class SdpCommand final : public Command {
         throw std::invalid_argument("--option '" + option + "': expected KEY=VALUE");
       }
       options.backend_options[option.substr(0, eq)] = option.substr(eq + 1);
+    }
+    if (!linear_solver_.empty()) {
+      if (solver_ != "newton") {
+        throw std::invalid_argument("--linear-solver applies to --solver newton only (got '" +
+                                    solver_ + "')");
+      }
+      options.backend_options["linear_solver"] = linear_solver_;
     }
     const auto solver = solvers::MakeSdpSolver(solver_);
     const solvers::SdpResult result = solver->Solve(problem, options);
@@ -128,6 +144,7 @@ class SdpCommand final : public Command {
   double time_limit_ = 0.0;
   std::vector<std::string> options_;
   bool verbose_ = false;
+  std::string linear_solver_;  // empty = the backend's default (auto)
 };
 
 }  // namespace

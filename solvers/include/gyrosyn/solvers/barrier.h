@@ -18,6 +18,7 @@
 // Objects here are not thread-safe: an LmiBarrier keeps the workspace of its last evaluation.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 
 #include "gyrosyn/solvers/sdp_problem.h"
 #include "gyrosyn/solvers/sdp_solver.h"
@@ -64,6 +66,26 @@ class LmiBarrier {
   /// Adjoint of the linear part: out_i = Σ_j tr(L_ij W_j) for symmetric W_j (dim_j × dim_j).
   /// The default implementation uses BlockValue (m+1 evaluations); override it when cheaper.
   virtual void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const;
+
+  // Sparse Hessians (optional). H_ik = Σ_j tr(S_j L_ij S_j L_kj) vanishes unless variables i
+  // and k share a block j (for a diagonal block: a diagonal entry). A barrier that knows this
+  // structure reports it; the Newton centring then may factorise H by sparse Cholesky without
+  // ever storing it densely. The defaults say "dense" (structure unknown).
+
+  /// Number of entries of the structure of H's lower triangle (diagonal included), or −1 when
+  /// the barrier does not know it. Cheap: O(m) memory, no structure is stored.
+  virtual int64_t HessianNonzeros() { return -1; }
+  /// Structure of H's lower triangle as a compressed column-major m × m matrix (row indices
+  /// ascending within a column, every diagonal entry present, values zero), or nullptr when
+  /// HessianNonzeros() < 0. Built once; the pointer stays valid for the barrier's lifetime.
+  virtual const Eigen::SparseMatrix<double>* HessianPattern() { return nullptr; }
+  /// Evaluate() writing the Hessian's lower triangle into *hessian, which must have exactly the
+  /// structure of HessianPattern() (only its values are overwritten; entries outside the
+  /// structure are zero by construction). Requires HessianPattern() != nullptr. The default
+  /// evaluates the dense Hessian and gathers it (O(m²) memory): override it.
+  virtual bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
+                              double* value, Eigen::VectorXd* gradient,
+                              Eigen::SparseMatrix<double>* hessian);
 };
 
 /// The barrier of an SdpProblem, exploiting the sparsity and low rank of the F_ij: per block,
@@ -86,6 +108,10 @@ class SdpLmiBarrier final : public LmiBarrier {
   using LmiBarrier::Evaluate;
   const Eigen::MatrixXd& inverse(int j) const override;
   void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
+  int64_t HessianNonzeros() override;
+  const Eigen::SparseMatrix<double>* HessianPattern() override;
+  bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                      Eigen::VectorXd* gradient, Eigen::SparseMatrix<double>* hessian) override;
 
  private:
   struct Impl;
@@ -112,8 +138,17 @@ class ShiftedLmiBarrier final : public LmiBarrier {
   using LmiBarrier::Evaluate;
   const Eigen::MatrixXd& inverse(int j) const override { return base_->inverse(j); }
   void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
+  /// The base structure plus a full last row (the s variable, ordered last).
+  int64_t HessianNonzeros() override;
+  const Eigen::SparseMatrix<double>* HessianPattern() override;
+  bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                      Eigen::VectorXd* gradient, Eigen::SparseMatrix<double>* hessian) override;
 
  private:
+  // Gradient, Hessian column of s and box terms, shared by Evaluate and EvaluateSparse.
+  void FinishShifted(const Eigen::Ref<const Eigen::VectorXd>& x, bool need_hessian,
+                     Eigen::VectorXd* gradient);
+
   LmiBarrier* base_;
   Eigen::VectorXd center_;
   double radius_;
@@ -121,6 +156,9 @@ class ShiftedLmiBarrier final : public LmiBarrier {
   Eigen::VectorXd column_;                // workspace for the (x, s) Hessian column
   Eigen::VectorXd g_;                     // workspace
   Eigen::MatrixXd h_;                     // workspace
+  double hss_ = 0.0;                      // workspace: ∂²φ/∂s²
+  Eigen::SparseMatrix<double> pattern_;   // HessianPattern(), once built
+  Eigen::SparseMatrix<double> base_h_;    // workspace: the base barrier's sparse Hessian
 };
 
 /// Outcome of one centring: minimise f(x) = t·cᵀx + φ(x) starting from a strictly feasible x.
@@ -162,9 +200,32 @@ class CenteringSolver {
   }
 };
 
-/// Damped Newton with backtracking (Armijo) line search; dense Cholesky of the Hessian with a
-/// small diagonal regularisation when it is numerically singular.
+/// Linear algebra of the Newton centring: how H d = −g is solved.
+struct NewtonLinearSolver {
+  enum class Kind {
+    kAuto,    ///< sparse when the rule below holds, dense otherwise
+    kDense,   ///< Eigen dense Cholesky (m × m storage)
+    kSparse,  ///< CHOLMOD whenever the barrier reports a Hessian structure (else dense)
+  };
+  Kind kind = Kind::kAuto;
+  /// kAuto picks sparse when the barrier reports a structure, m ≥ sparse_min_vars, the
+  /// structure's lower triangle holds at most sparse_max_density·m(m+1)/2 entries, and the
+  /// symbolic analysis predicts a factor with at most sparse_max_fill·m(m+1)/2 entries.
+  int sparse_min_vars = 200;
+  double sparse_max_density = 0.1;
+  double sparse_max_fill = 0.3;
+};
+/// "auto" | "dense" | "sparse" → Kind; throws std::invalid_argument naming `what` otherwise.
+NewtonLinearSolver::Kind ParseNewtonLinearSolver(const std::string& name, const std::string& what);
+
+/// Damped Newton with backtracking (Armijo) line search. The Newton system is Jacobi-
+/// equilibrated and factorised by Cholesky, with a small growing diagonal regularisation when it
+/// is numerically singular, and two or more steps of iterative refinement: dense (Eigen) or, for
+/// barriers with a sparse Hessian structure, sparse (CHOLMOD: symbolic analysis once per
+/// barrier, numeric factorisation per iteration, no m × m storage). backend_status of its
+/// centrings names the path taken: "linear solver: dense" or "linear solver: sparse (...)".
 std::unique_ptr<CenteringSolver> MakeNewtonCentering();
+std::unique_ptr<CenteringSolver> MakeNewtonCentering(const NewtonLinearSolver& linear_solver);
 /// One Ipopt solve per centring (exact gradient and lower-triangle Hessian; eval_f returns false
 /// outside the cone). `ipopt_options` are passed to Ipopt as name → value (numeric values are
 /// recognised as such); Ipopt is quiet unless they say otherwise or `verbose`.
@@ -196,6 +257,9 @@ struct BarrierSettings {
   /// feasible set is unbounded in directions that raise cᵀx (SDPLIB control*).
   double phase1_objective_weight = 0.0;
   int phase1_weighted_budget = 25;
+  /// Linear algebra of the Newton systems the driver solves itself (initial t, certificate,
+  /// predictor fallback); the "newton" backend passes the same value to its centring.
+  NewtonLinearSolver linear_solver;
 };
 
 /// Phase-I objective weight of the SDPA backends (see BarrierSettings::phase1_objective_weight).
