@@ -1,0 +1,290 @@
+// The Ipopt centring of the barrier method (backend "ipopt", MakeIpoptCentering): its early stop
+// at the requested Newton decrement, LastNewtonSystem, one Hessian evaluation per iteration, the
+// dense linear solver it gives Ipopt by default and Ipopt options passed through (linear_solver
+// = mumps selects Ipopt's own MUMPS path, which must reach the same centre).
+//
+// Oracles are computed here independently of the code under test: the Newton decrement
+// λ(x) = √(gᵀH⁻¹g), g = t·c + ∇φ(x), H = ∇²φ(x), by a dense LDLT of the barrier's Hessian.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "gyrosyn/solvers/barrier.h"
+#include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/sdpa_format.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+// Wraps a barrier and counts its evaluations with and without a Hessian.
+class CountingBarrier final : public LmiBarrier {
+ public:
+  explicit CountingBarrier(LmiBarrier* base) : base_(base) {}
+  int num_vars() const override { return base_->num_vars(); }
+  int num_blocks() const override { return base_->num_blocks(); }
+  int block_dim(int j) const override { return base_->block_dim(j); }
+  int barrier_parameter() const override { return base_->barrier_parameter(); }
+  Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    return base_->BlockValue(j, x);
+  }
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override {
+    ++(hessian != nullptr ? hessian_evaluations : value_evaluations);
+    return base_->Evaluate(x, shift, value, gradient, hessian);
+  }
+  using LmiBarrier::Evaluate;
+  const Eigen::MatrixXd& inverse(int j) const override { return base_->inverse(j); }
+  void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override {
+    base_->Adjoint(W, out);
+  }
+  int hessian_evaluations = 0;
+  int value_evaluations = 0;
+
+ private:
+  LmiBarrier* base_;
+};
+
+// Newton decrement, step −H⁻¹g and tangent H⁻¹c at x (false if x is outside the cone).
+bool NewtonSystem(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, const Eigen::VectorXd& x,
+                  double* decrement, Eigen::VectorXd* step = nullptr,
+                  Eigen::VectorXd* tangent = nullptr) {
+  double phi = 0.0;
+  Eigen::VectorXd g;
+  Eigen::MatrixXd h;
+  if (!barrier.Evaluate(x, 0.0, &phi, &g, &h)) return false;
+  g += t * c;
+  // Jacobi-equilibrated LDLT with iterative refinement: late on the path H is badly scaled.
+  const Eigen::MatrixXd full = h.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd scale = full.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * full * scale.asDiagonal();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(scaled);
+  const auto solve = [&](const Eigen::VectorXd& rhs) {
+    const Eigen::VectorXd b = scale.cwiseProduct(rhs);
+    Eigen::VectorXd y = ldlt.solve(b);
+    for (int k = 0; k < 3; ++k) y += ldlt.solve(b - scaled * y);
+    return Eigen::VectorXd(scale.cwiseProduct(y));
+  };
+  const Eigen::VectorXd d = -solve(g);
+  *decrement = std::sqrt(std::abs(g.dot(d)));
+  if (step != nullptr) *step = d;
+  if (tangent != nullptr) *tangent = solve(c);
+  return true;
+}
+
+// An SDPLIB problem, a strictly feasible point x off the central path and a barrier parameter t
+// for which centring x takes several Newton steps: x is the "newton" backend's answer at a loose
+// tolerance (centred for t0 ≈ ν/gap), t = 30·t0.
+struct Start {
+  SdpProblem problem;
+  Eigen::VectorXd x;
+  double t = 0.0;
+};
+
+bool LoadStart(const std::string& name, Start* start) {
+  const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s";
+  if (!std::ifstream(path)) return false;
+  start->problem = ReadSdpaFile(path);
+  SdpOptions options;
+  options.tolerance = 1e-3;
+  const SdpResult r = MakeSdpSolver("newton")->Solve(start->problem, options);
+  EXPECT_TRUE(r.status == SdpStatus::kOptimal) << r.BriefReport();
+  start->x = r.x;
+  const double nu = SdpLmiBarrier(start->problem).barrier_parameter();
+  start->t = 30.0 * nu / (1e-3 * std::max(1.0, std::abs(r.objective)));
+  return true;
+}
+
+// What kCentered promises (ipopt_tnlp_internal.h, the same rule as "newton"): λ ≤ tolerance, or
+// after kStagnationSteps = 6 iterations λ < 0.9 (late on the path the computed decrement stops
+// falling; λ < 1 still certifies the corrected dual).
+void ExpectCentred(double lambda, double tolerance, int iterations) {
+  if (iterations < 6) {
+    EXPECT_LE(lambda, tolerance * (1.0 + 1e-6) + 1e-12) << iterations << " iterations";
+  } else {
+    EXPECT_LT(lambda, 0.9) << iterations << " iterations";
+  }
+}
+
+double RelativeDifference(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
+
+TEST(IpoptCenteringTest, StopsOnceTheDecrementIsBelowTheTolerance) {
+  Start s;
+  if (!LoadStart("control2", &s)) GTEST_SKIP() << "SDPLIB control2 missing";
+  SdpLmiBarrier base(s.problem);
+  double lambda0 = 0.0;
+  ASSERT_TRUE(NewtonSystem(base, s.problem.c, s.t, s.x, &lambda0));
+  ASSERT_GT(lambda0, 1.0) << "the start must need centring";
+  int previous_iterations = 0;
+  for (const double tolerance : {0.8, 0.25, 1e-3, 1e-8}) {
+    SCOPED_TRACE("tolerance " + std::to_string(tolerance));
+    CountingBarrier barrier(&base);
+    const auto centering = MakeIpoptCentering({}, false);
+    Eigen::VectorXd x = s.x;
+    const CenteringResult r =
+        centering->Center(barrier, s.problem.c, s.t, tolerance, 100, &x, nullptr);
+    ASSERT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
+    EXPECT_EQ(r.backend_status, "User_Requested_Stop");  // stopped by the decrement test
+    double lambda = 0.0;
+    ASSERT_TRUE(NewtonSystem(base, s.problem.c, s.t, x, &lambda)) << "left the cone";
+    EXPECT_NEAR(lambda, r.decrement, 1e-6 * (1.0 + lambda));
+    ExpectCentred(lambda, tolerance, r.iterations);
+    EXPECT_GE(r.iterations, 1);
+    EXPECT_GE(r.iterations, previous_iterations);  // a tighter tolerance never needs fewer
+    previous_iterations = r.iterations;
+    // Gradient and Hessian once per Ipopt iterate (the start included), never again for the
+    // same point: eval_grad_f, eval_h and the decrement test share one evaluation.
+    EXPECT_LE(barrier.hessian_evaluations, r.iterations + 1);
+  }
+}
+
+TEST(IpoptCenteringTest, CentredStartNeedsNoIteration) {
+  Start s;
+  if (!LoadStart("control2", &s)) GTEST_SKIP() << "SDPLIB control2 missing";
+  SdpLmiBarrier barrier(s.problem);
+  const auto centering = MakeIpoptCentering({}, false);
+  Eigen::VectorXd x = s.x;
+  ASSERT_EQ(centering->Center(barrier, s.problem.c, s.t, 1e-6, 100, &x, nullptr).status,
+            CenteringResult::Status::kCentered);
+  const Eigen::VectorXd centre = x;
+  const CenteringResult again = centering->Center(barrier, s.problem.c, s.t, 0.5, 100, &x, nullptr);
+  EXPECT_EQ(again.status, CenteringResult::Status::kCentered) << again.message;
+  EXPECT_EQ(again.iterations, 0);
+  EXPECT_EQ(x, centre);
+}
+
+TEST(IpoptCenteringTest, LastNewtonSystemMatchesAFreshSolve) {
+  Start s;
+  if (!LoadStart("control2", &s)) GTEST_SKIP() << "SDPLIB control2 missing";
+  SdpLmiBarrier barrier(s.problem);
+  const auto centering = MakeIpoptCentering({}, false);
+  Eigen::VectorXd step, tangent;
+  EXPECT_FALSE(centering->LastNewtonSystem(s.problem.c, &step, &tangent)) << "before any Center";
+  Eigen::VectorXd x = s.x;
+  const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 0.8, 100, &x, nullptr);
+  ASSERT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
+  ASSERT_TRUE(centering->LastNewtonSystem(s.problem.c, &step, &tangent));
+  double lambda = 0.0;
+  Eigen::VectorXd expected_step, expected_tangent;
+  ASSERT_TRUE(
+      NewtonSystem(barrier, s.problem.c, s.t, x, &lambda, &expected_step, &expected_tangent));
+  EXPECT_LT(RelativeDifference(step, expected_step), 1e-6);
+  EXPECT_LT(RelativeDifference(tangent, expected_tangent), 1e-6);
+  // Not centred (iteration limit): no Newton system to offer.
+  Eigen::VectorXd far = s.x;
+  const CenteringResult limited =
+      centering->Center(barrier, s.problem.c, 100.0 * s.t, 1e-8, 1, &far, nullptr);
+  EXPECT_NE(limited.status, CenteringResult::Status::kCentered);
+  EXPECT_FALSE(centering->LastNewtonSystem(s.problem.c, &step, &tangent));
+}
+
+TEST(IpoptCenteringTest, MumpsOptionReachesTheSameCentre) {
+  Start s;
+  if (!LoadStart("control2", &s)) GTEST_SKIP() << "SDPLIB control2 missing";
+  SdpLmiBarrier barrier(s.problem);
+  // From a point close to the centre (λ ≤ 1e-2) both reach λ ≤ 1e-7 in a few Newton steps.
+  Eigen::VectorXd near = s.x;
+  ASSERT_EQ(MakeIpoptCentering({}, false)
+                ->Center(barrier, s.problem.c, s.t, 1e-2, 100, &near, nullptr)
+                .status,
+            CenteringResult::Status::kCentered);
+  std::map<std::string, Eigen::VectorXd> centres;
+  for (const std::string solver : {"custom", "mumps"}) {
+    SCOPED_TRACE(solver);
+    const auto centering = MakeIpoptCentering({{"linear_solver", solver}}, false);
+    Eigen::VectorXd x = near;
+    const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 1e-7, 100, &x, nullptr);
+    ASSERT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
+    EXPECT_LT(r.iterations, 6);
+    double lambda = 0.0;
+    ASSERT_TRUE(NewtonSystem(barrier, s.problem.c, s.t, x, &lambda));
+    EXPECT_LE(lambda, 1e-7 * (1.0 + 1e-6));
+    centres[solver] = x;
+  }
+  // The centre is the unique minimiser of t·cᵀx + φ(x): both linear solvers find it.
+  EXPECT_LT(RelativeDifference(centres["custom"], centres["mumps"]), 1e-7)
+      << RelativeDifference(centres["custom"], centres["mumps"]);
+}
+
+// Ipopt options reach Ipopt (here its log file), and the log names the linear solver used.
+TEST(IpoptCenteringTest, OptionsPassThroughAndNameTheLinearSolver) {
+  Start s;
+  if (!LoadStart("control1", &s)) GTEST_SKIP() << "SDPLIB control1 missing";
+  SdpLmiBarrier barrier(s.problem);
+  for (const std::string solver : {"", "mumps"}) {
+    SCOPED_TRACE(solver);
+    const std::string log =
+        ::testing::TempDir() + "/ipopt_centering_" + (solver.empty() ? "default" : solver) + ".log";
+    std::remove(log.c_str());
+    std::map<std::string, std::string> options = {{"output_file", log}, {"file_print_level", "5"}};
+    if (!solver.empty()) options["linear_solver"] = solver;
+    {
+      const auto centering = MakeIpoptCentering(options, false);
+      Eigen::VectorXd x = s.x;
+      EXPECT_EQ(centering->Center(barrier, s.problem.c, s.t, 0.5, 100, &x, nullptr).status,
+                CenteringResult::Status::kCentered);
+    }
+    std::ifstream in(log);
+    ASSERT_TRUE(in) << "Ipopt wrote no " << log;
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string expected =
+        "running with linear solver " + (solver.empty() ? std::string("custom") : solver);
+    EXPECT_NE(text.str().find(expected), std::string::npos) << text.str().substr(0, 400);
+    std::remove(log.c_str());
+  }
+}
+
+// The whole backend with Ipopt's MUMPS path agrees with the default (dense) path.
+TEST(IpoptCenteringTest, SdpSolveWithMumpsAgreesWithDefault) {
+  const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/control2.dat-s";
+  if (!std::ifstream(path)) GTEST_SKIP() << "missing " << path;
+  const SdpProblem problem = ReadSdpaFile(path);
+  const auto solver = MakeSdpSolver("ipopt");
+  const SdpResult dense = solver->Solve(problem);
+  SdpOptions options;
+  options.backend_options["linear_solver"] = "mumps";
+  const SdpResult mumps = solver->Solve(problem, options);
+  ASSERT_EQ(dense.status, SdpStatus::kOptimal) << dense.BriefReport();
+  ASSERT_EQ(mumps.status, SdpStatus::kOptimal) << mumps.BriefReport();
+  EXPECT_NEAR(dense.objective, 8.3, 1e-6 * 8.3);
+  EXPECT_NEAR(dense.objective, mumps.objective, 1e-7 * 8.3);
+}
+
+// One centring object serves barriers of different sizes in turn (phase I has m + 1 variables):
+// Ipopt's problem is set up again whenever the barrier changes.
+TEST(IpoptCenteringTest, AlternatesBetweenBarriersOfDifferentSize) {
+  Start s;
+  if (!LoadStart("control1", &s)) GTEST_SKIP() << "SDPLIB control1 missing";
+  SdpLmiBarrier barrier(s.problem);
+  // With the driver's box (phase I may be unbounded below without it).
+  ShiftedLmiBarrier shifted(&barrier, s.x, 1e3 * (1.0 + s.x.lpNorm<Eigen::Infinity>()));
+  const int m = barrier.num_vars();
+  Eigen::VectorXd c1 = Eigen::VectorXd::Zero(m + 1);
+  c1(m) = 1.0;
+  const auto centering = MakeIpoptCentering({}, false);
+  for (int round = 0; round < 2; ++round) {
+    Eigen::VectorXd x = s.x;
+    const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 0.5, 100, &x, nullptr);
+    EXPECT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
+    double lambda = 0.0;
+    ASSERT_TRUE(NewtonSystem(barrier, s.problem.c, s.t, x, &lambda));
+    ExpectCentred(lambda, 0.5, r.iterations);
+    Eigen::VectorXd y(m + 1);
+    y.head(m) = s.x;
+    y(m) = 1.0;  // F(x) + I ≻ 0 since F(x) ≻ 0
+    const CenteringResult p = centering->Center(shifted, c1, 1.0, 0.5, 100, &y, nullptr);
+    EXPECT_EQ(p.status, CenteringResult::Status::kCentered) << p.message;
+    ASSERT_TRUE(NewtonSystem(shifted, c1, 1.0, y, &lambda));
+    ExpectCentred(lambda, 0.5, p.iterations);
+  }
+}
+
+}  // namespace
+}  // namespace gyrosyn::solvers
