@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -283,6 +284,34 @@ TEST(IpoptCenteringTest, AlternatesBetweenBarriersOfDifferentSize) {
     EXPECT_EQ(p.status, CenteringResult::Status::kCentered) << p.message;
     ASSERT_TRUE(NewtonSystem(shifted, c1, 1.0, y, &lambda));
     ExpectCentred(lambda, 0.5, p.iterations);
+  }
+}
+
+// control6 and control7 (m = 496, 666) are not in sdplib_test (too slow there for both barrier
+// backends); the ipopt backend must reach them too. Reference: CSDP's objective from
+// ../shared/sdplib/BASELINES.md (SDPLIB's own values have 6 digits, and control7's 20.6251 is
+// 1.3e-6 above what every solver finds). control6 may end kInaccurate: the driver refuses the
+// Newton-corrected dual when its smallest eigenvalue is a rounding-level negative (−6e-15 with
+// ‖Z‖ = 0.8), and then reports the plain S/t certificate's residual.
+TEST(IpoptSdplibTest, LargeControlProblemsReachTheOptimum) {
+  for (const auto& [name, optimum] : {std::pair<const char*, double>{"control6", 37.304413},
+                                      std::pair<const char*, double>{"control7", 20.625073}}) {
+    SCOPED_TRACE(name);
+    const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s";
+    if (!std::ifstream(path)) GTEST_SKIP() << "missing " << path;
+    const SdpProblem problem = ReadSdpaFile(path);
+    const SdpResult r = MakeSdpSolver("ipopt")->Solve(problem);
+    EXPECT_TRUE(r.status == SdpStatus::kOptimal || r.status == SdpStatus::kInaccurate)
+        << r.BriefReport();
+    EXPECT_LE(std::abs(r.objective - optimum), 1e-6 * optimum) << r.BriefReport();
+    EXPECT_LE(r.duality_gap, 1e-6 * optimum) << r.BriefReport();
+    for (int j = 0; j < problem.num_blocks(); ++j) {
+      const Eigen::MatrixXd F = problem.BlockValue(j, r.x);
+      EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(F, Eigen::EigenvaluesOnly)
+                    .eigenvalues()(0),
+                0.0)
+          << "F_" << j << "(x) is not positive definite";
+    }
   }
 }
 
