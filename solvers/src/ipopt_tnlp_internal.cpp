@@ -526,14 +526,16 @@ class IpoptCentering final : public CenteringSolver {
     const auto chosen = options_.find("linear_solver");
     if (chosen == options_.end() || chosen->second == "custom") {
       opts->SetStringValue("linear_solver", "custom");
-      // DenseAugSystemSolver refines its solutions against the equilibrated Hessian itself.
-      // Ipopt's own test of the unscaled residual is meaningless for this badly scaled matrix
-      // late on the path: it "pretends singular" and adds δ_x·I (δ_x ≥ 1e-4), which wrecks the
-      // step (control5: 86 instead of 65 iterations). So: no further refinement, and only
-      // the solver's inertia (a failed Cholesky) triggers Ipopt's regularisation.
+      // DenseAugSystemSolver already refines its solutions against the equilibrated Hessian.
+      // Ipopt's own refinement tests the unscaled residual, which for this badly scaled matrix
+      // late on the path rarely reaches its default 1e-10: it then refines in vain and may
+      // "pretend singular" and add δ_x·I (δ_x ≥ 1e-4), which spoils the step (control5: 86
+      // instead of 60 iterations). So no compulsory refinement step and Ipopt refines only when
+      // its residual ratio exceeds 1e-6; the singularity test (1e-5, Ipopt's default) stays, as
+      // the ill-conditioned hinf problems need its regularised steps (without it, hinf6 ends
+      // in a failed centring at t ≈ 50).
       opts->SetIntegerValue("min_refinement_steps", 0);
-      opts->SetNumericValue("residual_ratio_max", 1e300);
-      opts->SetNumericValue("residual_ratio_singular", 1e300);
+      opts->SetNumericValue("residual_ratio_max", 1e-6);
     }
     for (const auto& [name, value] : options_) {
       if (!SetOption(opts, name, value)) {
