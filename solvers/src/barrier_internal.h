@@ -50,6 +50,8 @@ class HessianFactorization {
  public:
   explicit HessianFactorization(const NewtonLinearSolver& options = {}) : options_(options) {}
 
+  /// Decides (and caches) the path for `barrier`: true = sparse. Evaluate() calls it.
+  bool UsesSparse(LmiBarrier& barrier);
   /// φ, ∇φ and the Hessian at x (shift 0); false outside the domain.
   bool Evaluate(LmiBarrier& barrier, const Eigen::Ref<const Eigen::VectorXd>& x, double* value,
                 Eigen::VectorXd* gradient);
@@ -67,8 +69,6 @@ class HessianFactorization {
   double sparse_peak_memory() const { return chol_.peak_memory(); }
 
  private:
-  bool ChooseSparse(LmiBarrier& barrier);
-
   NewtonLinearSolver options_;
   bool sparse_ = false;
   bool factorized_ = false;

@@ -112,7 +112,7 @@ bool SolveEquilibratedSparse(Eigen::SparseMatrix<double>* H, const Eigen::Vector
 
 namespace gyrosyn::solvers::internal {
 
-bool HessianFactorization::ChooseSparse(LmiBarrier& barrier) {
+bool HessianFactorization::UsesSparse(LmiBarrier& barrier) {
   using Kind = NewtonLinearSolver::Kind;
   const int m = barrier.num_vars();
   status_ = "linear solver: dense";
@@ -160,7 +160,7 @@ bool HessianFactorization::ChooseSparse(LmiBarrier& barrier) {
 bool HessianFactorization::Evaluate(LmiBarrier& barrier, const Eigen::Ref<const Eigen::VectorXd>& x,
                                     double* value, Eigen::VectorXd* gradient) {
   factorized_ = false;
-  sparse_ = ChooseSparse(barrier);
+  sparse_ = UsesSparse(barrier);
   return sparse_ ? barrier.EvaluateSparse(x, 0.0, value, gradient, &Hs_)
                  : barrier.Evaluate(x, 0.0, value, gradient, &H_);
 }
