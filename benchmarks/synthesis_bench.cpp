@@ -1,13 +1,15 @@
 // Synthesis benchmark (issue 4): time to solve the gain-scheduled LMIs of SPEC §5 for the MBC500
 // stand-in, modal reduction with r = 2…6 modes per plane and 11/21/41 grid points (affine XP,
-// physical γ), with the fast structured barrier ("fast"), the generic barrier backends ("ipopt",
-// "newton") and the external programs on the same exported SDPA problem ("csdp", "sdpa", "dsdp").
-// Times are solve times only (problem construction excluded; for the external programs the
-// wall time of the process, which includes reading the small file). Single threaded.
+// physical γ), with the structured fast path ("fast": primal-dual NT method on the structured
+// Newton matrix; "fast-barrier": the structured barrier method), the generic barrier backends
+// ("ipopt", "newton") and the external programs on the same exported SDPA problem ("csdp",
+// "sdpa", "dsdp"). Times are solve times only (problem construction excluded; for the external
+// programs the wall time of the process, which includes reading the small file). Single
+// threaded. With --repeat N every solve runs N times and the shortest wall time is reported.
 //
 //   synthesis_bench [--orders 2,3,4,5,6] [--grids 11,21,41]
-//                   [--solvers fast,ipopt,newton,csdp,sdpa,dsdp] [--time-limit 600]
-//                   [--out benchmarks/results/synthesis.md]
+//                   [--solvers fast,fast-barrier,ipopt,newton,csdp,sdpa,dsdp]
+//                   [--time-limit 600] [--repeat 1] [--out benchmarks/results/synthesis.md]
 //
 // Prints a markdown table and writes it (atomically) to --out.
 #include <chrono>
@@ -67,7 +69,9 @@ int main(int argc, char** argv) {
   setenv("OPENBLAS_NUM_THREADS", "1", 1);
   std::vector<std::string> orders = {"2", "3", "4", "5", "6"};
   std::vector<std::string> grids = {"11", "21", "41"};
-  std::vector<std::string> solvers = {"fast", "ipopt", "newton", "csdp", "sdpa", "dsdp"};
+  std::vector<std::string> solvers = {"fast", "fast-barrier", "ipopt", "newton",
+                                      "csdp", "sdpa",         "dsdp"};
+  int repeat = 1;
   double time_limit = 600.0;
   std::string out_path = std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/results/synthesis.md";
   for (int i = 1; i < argc; ++i) {
@@ -81,11 +85,14 @@ int main(int argc, char** argv) {
       solvers = Split(argv[++i]);
     } else if (arg == "--time-limit" && has_value) {
       time_limit = std::stod(argv[++i]);
+    } else if (arg == "--repeat" && has_value) {
+      repeat = std::max(1, std::stoi(argv[++i]));
     } else if (arg == "--out" && has_value) {
       out_path = argv[++i];
     } else {
       std::cerr << "usage: synthesis_bench [--orders 2,3,...] [--grids 11,21,41] "
-                   "[--solvers fast,ipopt,...] [--time-limit S] [--out FILE]\n";
+                   "[--solvers fast,fast-barrier,ipopt,...] [--time-limit S] [--repeat N] "
+                   "[--out FILE]\n";
       return 2;
     }
   }
@@ -123,25 +130,31 @@ int main(int argc, char** argv) {
         run.solver = name;
         gyrosyn::solvers::SdpOptions sdp_options;
         sdp_options.time_limit = time_limit;
-        if (name == "fast") {
-          opts.solver = "fast";
-          const auto result = gyrosyn::synthesis::SynthesiseGainScheduled(plant, opts);
-          run.status = gyrosyn::solvers::ToString(result.solver.status);
-          run.gamma = result.gamma;
-          run.seconds = result.solver.seconds;
-          run.iterations = result.solver.iterations;
-        } else {
-          const auto solver = gyrosyn::solvers::MakeSdpSolver(name);
-          std::string why;
-          if (!solver->available(&why)) {
-            run.status = "unavailable";
+        for (int k = 0; k < repeat; ++k) {
+          Run trial;
+          trial.solver = name;
+          if (name == "fast" || name == "fast-barrier") {
+            opts.solver = name;
+            const auto result = gyrosyn::synthesis::SynthesiseGainScheduled(plant, opts);
+            trial.status = gyrosyn::solvers::ToString(result.solver.status);
+            trial.gamma = result.gamma;
+            trial.seconds = result.solver.seconds;
+            trial.iterations = result.solver.iterations;
           } else {
-            const auto result = solver->Solve(lmi.sdp, sdp_options);
-            run.status = gyrosyn::solvers::ToString(result.status);
-            run.gamma = result.objective;
-            run.seconds = result.seconds;
-            run.iterations = result.iterations;
+            const auto solver = gyrosyn::solvers::MakeSdpSolver(name);
+            std::string why;
+            if (!solver->available(&why)) {
+              trial.status = "unavailable";
+            } else {
+              const auto result = solver->Solve(lmi.sdp, sdp_options);
+              trial.status = gyrosyn::solvers::ToString(result.status);
+              trial.gamma = result.objective;
+              trial.seconds = result.seconds;
+              trial.iterations = result.iterations;
+            }
           }
+          if (k == 0 || trial.seconds < run.seconds) run = trial;
+          if (trial.status == "unavailable") break;
         }
         runs.push_back(run);
       }

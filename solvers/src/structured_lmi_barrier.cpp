@@ -421,7 +421,6 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
 
   double phi = 0.0;
   std::vector<Eigen::MatrixXd> SP, SR;
-  Eigen::MatrixXd M1t, M2, N1t, N2, K;
   for (size_t b = 0; b < problem_.blocks().size(); ++b) {
     const StructuredBlock& block = problem_.blocks()[b];
     const int dim = block.dim();
@@ -454,24 +453,9 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
     if (!gradient && !hessian) continue;  // S_j is formed on demand by inverse(j)
     const Eigen::MatrixXd& S = inverse(static_cast<int>(b));
 
-    const size_t nt = block.terms.size();
-    SP.resize(nt);
-    SR.resize(nt);
-    for (size_t t = 0; t < nt; ++t) {
-      const StructuredTerm& term = block.terms[t];
-      if (term.r_rows.empty()) {
-        SR[t].noalias() = S * term.R;
-      } else {
-        SR[t] = S(Eigen::all, term.r_rows);
-      }
-      if (std::isfinite(term.p_over_r)) {
-        SP[t] = term.p_over_r * SR[t];
-      } else {
-        SP[t].noalias() = S * term.P;
-      }
-    }
+    ScaledProducts(block, S, &SP, &SR);
     if (gradient) {
-      for (size_t t = 0; t < nt; ++t) {
+      for (size_t t = 0; t < block.terms.size(); ++t) {
         const StructuredTerm& term = block.terms[t];
         // Pᵀ S R = (S P)ᵀ R.
         const Eigen::MatrixXd Gt =
@@ -481,44 +465,7 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
         for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
       }
     }
-    if (hessian) {
-      for (size_t t = 0; t < nt; ++t) {
-        const StructuredTerm& tt = block.terms[t];
-        const MatrixVariable& vt = vars[tt.vars.front().first];
-        for (size_t u = t; u < nt; ++u) {
-          const StructuredTerm& tu = block.terms[u];
-          const MatrixVariable& vu = vars[tu.vars.front().first];
-          // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
-          // selections R are row gathers.
-          if (tu.r_rows.empty()) {
-            M1t.noalias() = SP[t].transpose() * tu.R;
-          } else {
-            M1t = SP[t](tu.r_rows, Eigen::all).transpose();
-          }
-          if (tt.r_rows.empty()) {
-            M2.noalias() = tt.R.transpose() * SP[u];
-            N2.noalias() = tt.R.transpose() * SR[u];
-          } else {
-            M2 = SP[u](tt.r_rows, Eigen::all);
-            N2 = SR[u](tt.r_rows, Eigen::all);
-          }
-          const bool prop_u = tu.vars.size() > 0 && vu.symmetric && std::isfinite(tu.p_over_r);
-          if (!prop_u) N1t.noalias() = SP[t].transpose() * tu.P;
-          ComputeKernel(vt, vu, t == u, tu.p_over_r, M1t, M2, N1t, N2, &K);
-          // H = A + Aᵀ: for t = u, A[v,v] += ½ c_v² K and A[v,w] += c_v c_w K once per pair
-          // v < w (K symmetric); for t < u, A[v,w] += c_v c_w K.
-          for (size_t iv = 0; iv < tt.vars.size(); ++iv) {
-            const auto [v, cv] = tt.vars[iv];
-            for (size_t iw = (t == u ? iv : 0); iw < tu.vars.size(); ++iw) {
-              const auto [w, cw] = tu.vars[iw];
-              const double weight = (t == u && iv == iw) ? 0.5 : 1.0;
-              accumulator_.block(vars[v].offset, vars[w].offset, K.rows(), K.cols()) +=
-                  (weight * cv * cw) * K;
-            }
-          }
-        }
-      }
-    }
+    if (hessian) AccumulateHessian(block, SP, SR);
   }
   if (value) *value = phi;
   if (gradient) {
@@ -529,6 +476,97 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
     hessian->resize(m, m);
     hessian->noalias() = accumulator_ + accumulator_.transpose();
   }
+  return true;
+}
+
+void StructuredLmiBarrier::ScaledProducts(const StructuredBlock& block, const Eigen::MatrixXd& S,
+                                          std::vector<Eigen::MatrixXd>* SP_out,
+                                          std::vector<Eigen::MatrixXd>* SR_out) const {
+  std::vector<Eigen::MatrixXd>& SP = *SP_out;
+  std::vector<Eigen::MatrixXd>& SR = *SR_out;
+  const size_t nt = block.terms.size();
+  SP.resize(nt);
+  SR.resize(nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const StructuredTerm& term = block.terms[t];
+    if (term.r_rows.empty()) {
+      SR[t].noalias() = S * term.R;
+    } else {
+      SR[t] = S(Eigen::all, term.r_rows);
+    }
+    if (std::isfinite(term.p_over_r)) {
+      SP[t] = term.p_over_r * SR[t];
+    } else {
+      SP[t].noalias() = S * term.P;
+    }
+  }
+}
+
+void StructuredLmiBarrier::AccumulateHessian(const StructuredBlock& block,
+                                             const std::vector<Eigen::MatrixXd>& SP,
+                                             const std::vector<Eigen::MatrixXd>& SR) {
+  const std::vector<MatrixVariable>& vars = problem_.variables();
+  const size_t nt = block.terms.size();
+  Eigen::MatrixXd& M1t = m1t_;
+  Eigen::MatrixXd& M2 = m2_;
+  Eigen::MatrixXd& N1t = n1t_;
+  Eigen::MatrixXd& N2 = n2_;
+  Eigen::MatrixXd& K = kernel_;
+  for (size_t t = 0; t < nt; ++t) {
+    const StructuredTerm& tt = block.terms[t];
+    const MatrixVariable& vt = vars[tt.vars.front().first];
+    for (size_t u = t; u < nt; ++u) {
+      const StructuredTerm& tu = block.terms[u];
+      const MatrixVariable& vu = vars[tu.vars.front().first];
+      // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
+      // selections R are row gathers.
+      if (tu.r_rows.empty()) {
+        M1t.noalias() = SP[t].transpose() * tu.R;
+      } else {
+        M1t = SP[t](tu.r_rows, Eigen::all).transpose();
+      }
+      if (tt.r_rows.empty()) {
+        M2.noalias() = tt.R.transpose() * SP[u];
+        N2.noalias() = tt.R.transpose() * SR[u];
+      } else {
+        M2 = SP[u](tt.r_rows, Eigen::all);
+        N2 = SR[u](tt.r_rows, Eigen::all);
+      }
+      const bool prop_u = tu.vars.size() > 0 && vu.symmetric && std::isfinite(tu.p_over_r);
+      if (!prop_u) N1t.noalias() = SP[t].transpose() * tu.P;
+      ComputeKernel(vt, vu, t == u, tu.p_over_r, M1t, M2, N1t, N2, &K);
+      // H = A + Aᵀ: for t = u, A[v,v] += ½ c_v² K and A[v,w] += c_v c_w K once per pair
+      // v < w (K symmetric); for t < u, A[v,w] += c_v c_w K.
+      for (size_t iv = 0; iv < tt.vars.size(); ++iv) {
+        const auto [v, cv] = tt.vars[iv];
+        for (size_t iw = (t == u ? iv : 0); iw < tu.vars.size(); ++iw) {
+          const auto [w, cw] = tu.vars[iw];
+          const double weight = (t == u && iv == iw) ? 0.5 : 1.0;
+          accumulator_.block(vars[v].offset, vars[w].offset, K.rows(), K.cols()) +=
+              (weight * cv * cw) * K;
+        }
+      }
+    }
+  }
+}
+
+bool StructuredLmiBarrier::ScaledHessian(const std::vector<Eigen::MatrixXd>& S,
+                                         Eigen::MatrixXd* hessian) {
+  const int m = problem_.num_vars();
+  const size_t nb = problem_.blocks().size();
+  if (S.size() != nb) return false;
+  accumulator_.setZero(m, m);
+  std::vector<Eigen::MatrixXd> SP, SR;
+  for (size_t b = 0; b < nb; ++b) {
+    const StructuredBlock& block = problem_.blocks()[b];
+    if (S[b].rows() != block.dim() || S[b].cols() != block.dim() || !S[b].allFinite()) {
+      return false;
+    }
+    ScaledProducts(block, S[b], &SP, &SR);
+    AccumulateHessian(block, SP, SR);
+  }
+  hessian->resize(m, m);
+  hessian->noalias() = accumulator_ + accumulator_.transpose();
   return true;
 }
 

@@ -26,7 +26,8 @@ class SynthCommand : public Command {
     rate_opt_ = sub.add_option("--rate", rate_, "Bound ν on |dp/dt|, rad/s² (≥ 0)");
     lyapunov_opt_ = sub.add_option("--lyapunov", lyapunov_, "affine|constant|paper");
     gamma_opt_ = sub.add_option("--gamma-mode", gamma_mode_, "physical|paper");
-    solver_opt_ = sub.add_option("--solver", solver_, "ipopt|newton|csdp|sdpa|dsdp|fast");
+    solver_opt_ =
+        sub.add_option("--solver", solver_, "ipopt|newton|csdp|sdpa|dsdp|fast|fast-barrier");
     sub.add_option("--export-sdpa", export_sdpa_, "Also write the LMIs as SDPA sparse (.dat-s)");
     certify_opt_ = sub.add_flag("--certify", certify_,
                                 "Refine the grid where the dense LMI check fails, re-solve");

@@ -38,6 +38,7 @@ constexpr int kMaxResponsePoints = 100001;
 std::vector<std::string> SolverNames() {
   std::vector<std::string> names = solvers::SdpSolverNames();
   names.push_back("fast");
+  names.push_back("fast-barrier");
   return names;
 }
 

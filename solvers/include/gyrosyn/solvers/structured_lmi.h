@@ -120,12 +120,26 @@ class StructuredLmiBarrier final : public LmiBarrier {
   const Eigen::MatrixXd& inverse(int j) const override;
   void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override;
 
+  /// The Newton (Schur-complement) matrix of a primal-dual method with per-block scaling S_j:
+  /// H_ik = Σ_j tr(S_j L_ij S_j L_kj) for symmetric S_j (dim_j × dim_j), full symmetric m × m,
+  /// assembled like the barrier Hessian (which is the case S_j = F_j(x)⁻¹). False if the sizes
+  /// do not match or some S_j is not finite.
+  bool ScaledHessian(const std::vector<Eigen::MatrixXd>& S, Eigen::MatrixXd* hessian);
+
  private:
+  // S·R_t and S·P_t for every term of the block.
+  void ScaledProducts(const StructuredBlock& block, const Eigen::MatrixXd& S,
+                      std::vector<Eigen::MatrixXd>* SP, std::vector<Eigen::MatrixXd>* SR) const;
+  // Adds the block's Hessian contribution (from ScaledProducts) to accumulator_ (A of H = A + Aᵀ).
+  void AccumulateHessian(const StructuredBlock& block, const std::vector<Eigen::MatrixXd>& SP,
+                         const std::vector<Eigen::MatrixXd>& SR);
+
   StructuredLmiProblem problem_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // Cholesky of F_j + sI, last Evaluate
   mutable std::vector<Eigen::MatrixXd> inverses_;     // S_j, formed on demand
   mutable std::vector<char> inverse_ready_;
-  Eigen::MatrixXd accumulator_;  // Hessian workspace (m × m)
+  Eigen::MatrixXd accumulator_;                   // Hessian workspace (m × m)
+  Eigen::MatrixXd m1t_, m2_, n1t_, n2_, kernel_;  // per term-pair workspace
 };
 
 }  // namespace gyrosyn::solvers

@@ -41,7 +41,11 @@ struct SynthesisOptions {
   LyapunovStructure lyapunov = LyapunovStructure::kAffine;
   GammaMode gamma_mode = GammaMode::kPhysical;
   Weights weights;
-  std::string solver = "ipopt";  ///< "ipopt" | "newton" | "csdp" | "sdpa" | "dsdp" | "fast"
+  /// "ipopt" | "newton" | "csdp" | "sdpa" | "dsdp" on the exported SdpProblem, or the structured
+  /// fast path: "fast" (primal-dual NT method on the structured Newton matrix, falling back to
+  /// the structured barrier method if it does not converge) or "fast-barrier" (that barrier
+  /// method alone).
+  std::string solver = "ipopt";
   /// Extra synthesis speeds (rad/s) beyond the uniform grid (used by --certify refinement).
   std::vector<double> extra_speeds;
   /// Run control, not part of the problem: called once per solver iteration (phase, iteration,

@@ -1,0 +1,54 @@
+// Primal-dual interior-point method (Nesterov–Todd direction, Mehrotra predictor-corrector) for
+// the LMIs of an LmiBarrier whose Newton matrix can be assembled for an arbitrary per-block
+// scaling (e.g. StructuredLmiBarrier::ScaledHessian).
+//
+// Problem (SDPA convention, as everywhere in solvers/):
+//   primal  minimise cᵀx  subject to  F_j(x) = F_j(0) + Σ_i x_i L_ij ⪰ 0,
+//   dual    maximise −Σ_j tr(F_j(0) Y_j)  subject to  Σ_j tr(L_ij Y_j) = c_i,  Y_j ⪰ 0.
+// Iterates (x, X_j ≻ 0, Y_j ≻ 0) need not be feasible: the slack X_j is a variable with residual
+// R_j = F_j(x) − X_j (a full primal step removes it), and r = c − A*(Y). With the NT scaling
+// G_j (G X G = Y) every iteration solves one m × m system M Δx = rhs, M_ik = Σ_j tr(L_ij G_j
+// L_kj G_j) — the barrier Hessian with F⁻¹ replaced by G — twice (predictor, corrector) with
+// one Cholesky factorisation. 20–40 iterations reach a relative gap of 1e-8, where the barrier
+// method needs 80–150 Newton steps (phase I included).
+//
+// The method does not certify infeasibility or unboundedness: when it does not converge it
+// returns kError with the reason, and callers fall back to SolveBarrier, which does.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "gyrosyn/solvers/barrier.h"
+#include "gyrosyn/solvers/sdp_solver.h"
+
+namespace gyrosyn::solvers {
+
+/// Fills M (m × m, full symmetric) with M_ik = Σ_j tr(G_j L_ij G_j L_kj) for the symmetric
+/// per-block scalings G_j. Returns false if it cannot.
+using ScaledNewtonMatrix =
+    std::function<bool(const std::vector<Eigen::MatrixXd>& G, Eigen::MatrixXd* M)>;
+
+struct PrimalDualSettings {
+  double step_fraction = 0.98;  ///< τ: steps go this fraction of the way to the cone boundary
+  bool second_order = true;     ///< Mehrotra's second-order correction in the corrector
+  int max_iterations = 100;     ///< interior-point iterations (also capped by SdpOptions)
+  /// Converged when ⟨X, Y⟩ and |cᵀx − dual| are ≤ SdpOptions::tolerance·(1 + |cᵀx| + |dual|)
+  /// (the relative gap of DIMACS and CSDP) and the residuals ‖R‖/(1 + ‖F(0)‖) and
+  /// ‖r‖/(1 + ‖c‖) are ≤ this.
+  double feasibility_tolerance = 1e-8;  ///< CSDP's default for both residuals
+};
+
+/// Solves the SDP of `lmi` (which supplies F_j(0), L_ij via BlockValue and A* via Adjoint) with
+/// objective c. Starts from SdpOptions::warm_start if it is strictly feasible (X = F(x)), else
+/// from x = 0 with scaled identities. kOptimal only if converged and F(x) ≻ 0 (checked by
+/// Cholesky); otherwise kError (did not converge: infeasible, unbounded or ill-posed suspect)
+/// or kCancelled. Fills x, objective, dual_objective, duality_gap, Z (= Y), errors,
+/// iterations; `seconds` is left 0.
+SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
+                          const ScaledNewtonMatrix& newton_matrix, const SdpOptions& options,
+                          const PrimalDualSettings& settings = {});
+
+}  // namespace gyrosyn::solvers

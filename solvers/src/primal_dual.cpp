@@ -1,0 +1,440 @@
+// Infeasible-start primal-dual path following with the NT direction (see primal_dual.h).
+//
+// Per block, with X = L Lᵀ and Lᵀ Y L = Q Λ² Qᵀ (Λ diagonal, positive) and W = L⁻ᵀ Q:
+//   T = Λ^½ Wᵀ scales X to T X Tᵀ = Λ and Y to T⁻ᵀ Y T⁻¹ = Λ, and G = Tᵀ T = W Λ Wᵀ is the NT
+//   scaling (G X G = Y). Scaled directions: D_X = T ΔX Tᵀ, D_Y = T⁻ᵀ ΔY T⁻¹.
+// The linearised, symmetrised complementarity Λ D + D Λ = 2σμ I − 2Λ² − (D_Xa D_Ya + D_Ya D_Xa),
+// D = D_X + D_Y (the last term is Mehrotra's second-order correction from the predictor), is
+// solved entrywise: D_ab = rhs_ab / (λ_a + λ_b). It is carried as Dp = D + Λ, in which the
+// −2λ_a² of the diagonal cancels exactly. In the original coordinates this reads
+//   ΔY + G ΔX G = Tᵀ Dp T − Y,   Tᵀ Dp T = W Λ^½ Dp Λ^½ Wᵀ,
+// and with ΔX = L(Δx) + R (R = F(x) − X) and A*(Y + ΔY) = c:
+//   M Δx = A*(Tᵀ Dp T) − A*(G R G) − c,   M_ik = Σ_j tr(L_ij G_j L_kj G_j).
+// The step to the boundary of X + αΔX ⪰ 0 is −1/λ_min(Sx), Sx = Wᵀ ΔX W = Λ^-½ D_X Λ^-½, that of
+// Y + αΔY ⪰ 0 is −1/λ_min(Sy), Sy = Λ^-½ D_Y Λ^-½ = Λ^-½ Dp Λ^-½ − I − Sx: ΔY itself is formed
+// only for the update, ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "gyrosyn/solvers/primal_dual.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using Clock = std::chrono::steady_clock;
+
+double MinEigenvalue(const MatrixXd& a) {
+  if (a.rows() == 0) return std::numeric_limits<double>::infinity();
+  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(a, Eigen::EigenvaluesOnly);
+  return eig.eigenvalues()(0);
+}
+
+MatrixXd Symmetrised(const MatrixXd& a) { return 0.5 * (a + a.transpose()); }
+
+// min(α, τ·sup{β ≥ 0 : I + β S ⪰ 0}) for symmetric S and the step α allowed so far. A
+// Cholesky factorisation of I + (α/τ) S settles the common case that the block does not
+// shorten the step; only otherwise are its eigenvalues computed.
+double StepLength(const MatrixXd& s, double tau, double alpha) {
+  MatrixXd trial = (alpha / tau) * s;
+  trial.diagonal().array() += 1.0;
+  if (Eigen::LLT<MatrixXd>(trial).info() == Eigen::Success) return alpha;
+  const double lambda = MinEigenvalue(s);
+  return lambda < 0.0 ? std::min(alpha, -tau / lambda) : alpha;
+}
+
+// NT scaling data of one block at (X, Y).
+struct Scaling {
+  VectorXd lambda;  // Λ (diagonal), λ_a > 0
+  MatrixXd W;       // L⁻ᵀ Q
+  MatrixXd G;       // W Λ Wᵀ
+};
+
+// With X = L Lᵀ (Cholesky) and Lᵀ Y L = Q Λ² Qᵀ (eigendecomposition). (Todd, Toh and Tütüncü's
+// SVD of Rᵀ L, Y = R Rᵀ, keeps more relative accuracy in the small λ_a; measured here it gives
+// the same iterates on the synthesis problems at 25% more cost, so the eigendecomposition stays.)
+bool ComputeScaling(const MatrixXd& X, const MatrixXd& Y, Scaling* s) {
+  Eigen::LLT<MatrixXd> llt(X);
+  if (llt.info() != Eigen::Success) return false;
+  const MatrixXd L = llt.matrixL();
+  const MatrixXd LtYL = Symmetrised(L.transpose() * Y * L);
+  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(LtYL);
+  if (eig.info() != Eigen::Success) return false;
+  const VectorXd squares = eig.eigenvalues();
+  if (!(squares.minCoeff() > 0.0) || !squares.allFinite()) return false;
+  s->lambda = squares.cwiseSqrt();
+  s->W = llt.matrixU().solve(eig.eigenvectors());  // Lᵀ W = Q
+  s->G.noalias() = s->W * s->lambda.asDiagonal() * s->W.transpose();
+  s->G = Symmetrised(s->G);
+  return s->W.allFinite() && s->G.allFinite();
+}
+
+// The Schur-complement system M Δx = rhs. Jacobi-equilibrated (D M D, D = diag(M)^−½), then
+// Cholesky; when that breaks down (late on the path M is singular to working precision) a
+// pivoted LDLᵀ of the same matrix, without any diagonal shift: what matters is a small
+// residual ‖M Δx − rhs‖ (it is the dual infeasibility of the next iterate), which a
+// backward-stable factorisation gives even where Δx itself is ill-determined, and a shifted
+// Cholesky does not. Iterative refinement against M follows either way.
+class SchurSolver {
+ public:
+  // Takes M (full symmetric; overwritten by D M D).
+  bool Factorise(MatrixXd* M) {
+    M_ = M;
+    const Eigen::Index m = M->rows();
+    scale_.resize(m);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double h = (*M)(i, i);
+      scale_(i) = h > 0.0 && std::isfinite(h) ? 1.0 / std::sqrt(h) : 1.0;
+    }
+    *M = scale_.asDiagonal() * (*M) * scale_.asDiagonal();
+    llt_.compute(*M);
+    pivoted_ = llt_.info() != Eigen::Success;
+    if (!pivoted_) return true;
+    ldlt_.compute(*M);
+    return ldlt_.info() == Eigen::Success;
+  }
+  bool pivoted() const { return pivoted_; }
+
+  bool Solve(const VectorXd& rhs, VectorXd* x) const {
+    const VectorXd b = rhs.cwiseProduct(scale_);
+    VectorXd y = Apply(b);
+    double last = std::numeric_limits<double>::infinity();
+    for (int refine = 0; refine < 5; ++refine) {
+      const VectorXd r = b - M_->selfadjointView<Eigen::Lower>() * y;
+      const double norm = r.norm();
+      if (!(norm < 0.5 * last) || norm <= 1e-16 * b.norm()) break;
+      last = norm;
+      y += Apply(r);
+    }
+    *x = y.cwiseProduct(scale_);
+    return x->allFinite();
+  }
+
+ private:
+  VectorXd Apply(const VectorXd& b) const {
+    if (pivoted_) return ldlt_.solve(b);
+    return llt_.solve(b);
+  }
+
+  const MatrixXd* M_ = nullptr;
+  VectorXd scale_;
+  Eigen::LLT<MatrixXd, Eigen::Lower> llt_;
+  Eigen::LDLT<MatrixXd, Eigen::Lower> ldlt_;
+  bool pivoted_ = false;
+};
+
+}  // namespace
+
+SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
+                          const ScaledNewtonMatrix& newton_matrix, const SdpOptions& options,
+                          const PrimalDualSettings& settings) {
+  const Clock::time_point start = Clock::now();
+  SdpResult result;
+  result.backend = "primal-dual";
+  const int m = lmi.num_vars();
+  const int nb = lmi.num_blocks();
+  // Whether F_j(x) ≻ 0 for every block (Cholesky).
+  auto strictly_feasible = [&](const VectorXd& point) {
+    for (int j = 0; j < lmi.num_blocks(); ++j) {
+      if (Eigen::LLT<MatrixXd>(lmi.BlockValue(j, point)).info() != Eigen::Success) return false;
+    }
+    return true;
+  };
+  VectorXd best_x;  // the primal-feasible iterate with the lowest cᵀx so far, if any
+  auto fail = [&](SdpStatus status, const std::string& message) {
+    result.status = status;
+    result.message = message;
+    result.Z.clear();
+    if (best_x.size() == c.size() && strictly_feasible(best_x)) {
+      result.x = best_x;
+      result.objective = c.dot(best_x);
+      result.message += " (x = the best strictly feasible iterate)";
+    } else {
+      result.x.resize(0);
+    }
+    return result;
+  };
+  if (c.size() != m) {
+    return fail(SdpStatus::kError, "objective has " + std::to_string(c.size()) +
+                                       " entries, expected " + std::to_string(m));
+  }
+  double nu = 0.0;
+  for (int j = 0; j < nb; ++j) nu += lmi.block_dim(j);
+  if (nb == 0 || nu == 0.0) return fail(SdpStatus::kError, "no LMI blocks");
+
+  const VectorXd zero = VectorXd::Zero(m);
+  std::vector<MatrixXd> F0(static_cast<size_t>(nb));
+  double f0_norm2 = 0.0;
+  for (int j = 0; j < nb; ++j) {
+    F0[j] = lmi.BlockValue(j, zero);
+    f0_norm2 += F0[j].squaredNorm();
+  }
+  const double f0_norm = std::sqrt(f0_norm2);
+  const double c_norm = c.norm();
+  // Linear part of every block along d: L_j(d) = F_j(d) − F_j(0).
+  auto linear = [&](const VectorXd& d, std::vector<MatrixXd>* out) {
+    out->resize(static_cast<size_t>(nb));
+    for (int j = 0; j < nb; ++j) (*out)[j] = lmi.BlockValue(j, d) - F0[j];
+  };
+
+  // Starting point (SDPT3's rule, with the per-variable coefficient norms aggregated over the
+  // blocks through the Newton matrix at G = I: M_ii = Σ_j ‖L_ij‖²).
+  std::vector<MatrixXd> identities(static_cast<size_t>(nb));
+  int max_dim = 1;
+  for (int j = 0; j < nb; ++j) {
+    identities[j] = MatrixXd::Identity(lmi.block_dim(j), lmi.block_dim(j));
+    max_dim = std::max(max_dim, lmi.block_dim(j));
+  }
+  MatrixXd M;
+  if (!newton_matrix(identities, &M) || M.rows() != m) {
+    return fail(SdpStatus::kError, "Newton matrix could not be assembled");
+  }
+  double max_coefficient = 0.0, y_scale = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const double norm_i = std::sqrt(std::max(0.0, M(i, i)) / nb);
+    max_coefficient = std::max(max_coefficient, norm_i);
+    y_scale = std::max(y_scale, (1.0 + std::abs(c(i))) / (1.0 + norm_i));
+  }
+  double f0_block_max = 0.0;
+  for (int j = 0; j < nb; ++j) f0_block_max = std::max(f0_block_max, F0[j].norm());
+  const double sqrt_dim = std::sqrt(static_cast<double>(max_dim));
+  const double x_init = std::max({10.0, sqrt_dim, max_coefficient, f0_block_max});
+  const double y_init = std::max({10.0, sqrt_dim, max_dim * y_scale});
+
+  VectorXd x = VectorXd::Zero(m);
+  std::vector<MatrixXd> X(static_cast<size_t>(nb)), Y(static_cast<size_t>(nb));
+  bool warm = false;
+  if (options.warm_start != nullptr && options.warm_start->size() == m &&
+      options.warm_start->allFinite()) {
+    warm = true;
+    for (int j = 0; j < nb && warm; ++j) {
+      X[j] = Symmetrised(lmi.BlockValue(j, *options.warm_start));
+      warm = Eigen::LLT<MatrixXd>(X[j]).info() == Eigen::Success;
+    }
+    if (warm) x = *options.warm_start;
+  }
+  for (int j = 0; j < nb; ++j) {
+    if (!warm) X[j] = x_init * identities[j];
+    Y[j] = y_init * identities[j];
+  }
+
+  std::vector<Scaling> scaling(static_cast<size_t>(nb));
+  std::vector<MatrixXd> R(static_cast<size_t>(nb)), G(static_cast<size_t>(nb));
+  std::vector<MatrixXd> work(static_cast<size_t>(nb)), dX(static_cast<size_t>(nb)),
+      Sx(static_cast<size_t>(nb)), Sy(static_cast<size_t>(nb)), DXa(static_cast<size_t>(nb)),
+      DYa(static_cast<size_t>(nb));
+  VectorXd adjoint, rhs, dx;
+  SchurSolver schur;
+  const double tau = settings.step_fraction;
+  const int max_iterations = std::min(settings.max_iterations, options.max_iterations);
+  double best_merit = std::numeric_limits<double>::infinity();
+  int stalled = 0;
+
+  // Step lengths of (ΔX, ΔY) to the boundary (scaled by τ, at most 1).
+  // Step lengths from the scaled directions Sx_j = Wᵀ ΔX W and Sy_j = Λ⁻¹ Uᵀ ΔY U Λ⁻¹
+  // (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, likewise for Y), each at most 1 and τ of the way.
+  auto step_lengths = [&](double* alpha_p, double* alpha_d) {
+    double ap = 1.0, ad = 1.0;
+    for (int j = 0; j < nb; ++j) {
+      ap = StepLength(Sx[j], tau, ap);
+      ad = StepLength(Sy[j], tau, ad);
+    }
+    *alpha_p = ap;
+    *alpha_d = ad;
+  };
+  // Directions for the complementarity target E_j = Λ^-½ (D_j − Λ) Λ^-½ + ... given as
+  // Dp_j = D_j + Λ (the scaled rhs of "ΔY + G ΔX G = Rc", formed without the cancellation of
+  // −Λ against Λ): solves M Δx = A*(W Λ^½ Dp Λ^½ Wᵀ) − A*(G R G) − c, then ΔX = L(Δx) + R,
+  // Sx = Wᵀ ΔX W and Sy = Λ^-½ Dp Λ^-½ − I − Sx (from D_X + D_Y = Dp − Λ in scaled terms).
+  VectorXd grg_adjoint;  // A*(G R G) of the current iterate
+  auto directions = [&](const std::vector<MatrixXd>& Dp, bool first) -> bool {
+    for (int j = 0; j < nb; ++j) {
+      const Scaling& s = scaling[j];
+      const MatrixXd WL = s.W * s.lambda.cwiseSqrt().asDiagonal();
+      work[j].noalias() = WL * Dp[j] * WL.transpose();
+    }
+    lmi.Adjoint(work, &adjoint);
+    rhs = adjoint - grg_adjoint - c;
+    if (first && !schur.Factorise(&M)) return false;
+    if (!schur.Solve(rhs, &dx)) return false;
+    linear(dx, &dX);
+    for (int j = 0; j < nb; ++j) {
+      const Scaling& s = scaling[j];
+      dX[j] = Symmetrised(dX[j] + R[j]);
+      Sx[j] = Symmetrised(s.W.transpose() * dX[j] * s.W);
+      const VectorXd inv_root = s.lambda.cwiseSqrt().cwiseInverse();
+      Sy[j] = inv_root.asDiagonal() * Dp[j] * inv_root.asDiagonal();
+      Sy[j] -= Sx[j];
+      Sy[j].diagonal().array() -= 1.0;
+    }
+    return true;
+  };
+
+  int iteration = 0;
+  for (;; ++iteration) {
+    if (options.cancel && options.cancel->load()) {
+      return fail(SdpStatus::kCancelled, "cancelled");
+    }
+    if (options.time_limit > 0.0 &&
+        std::chrono::duration<double>(Clock::now() - start).count() > options.time_limit) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: time limit reached");
+    }
+    // Residuals, gap and scaling at the current point.
+    double xy = 0.0, r_norm2 = 0.0, dual = 0.0;
+    for (int j = 0; j < nb; ++j) {
+      // R = F(x) − X. A step of length α_p scales it by 1 − α_p in exact arithmetic, but it is
+      // recomputed: late on the path the rounding drift between X and F(x) is comparable to
+      // the smallest eigenvalues of X, and feeding it back keeps the iterates consistent.
+      R[j] = Symmetrised(lmi.BlockValue(j, x)) - X[j];
+      r_norm2 += R[j].squaredNorm();
+      dual -= F0[j].cwiseProduct(Y[j]).sum();
+      if (!ComputeScaling(X[j], Y[j], &scaling[j])) {
+        result.iterations = iteration;
+        return fail(SdpStatus::kError,
+                    "primal-dual: iterate left the cone (block " + std::to_string(j) + ")");
+      }
+      G[j] = scaling[j].G;
+      xy += scaling[j].lambda.squaredNorm();  // tr(X Y) = tr(Λ²)
+    }
+    lmi.Adjoint(Y, &adjoint);
+    const double primal = c.dot(x);
+    const double p_inf = std::sqrt(r_norm2) / (1.0 + f0_norm);
+    const double d_inf = (c - adjoint).norm() / (1.0 + c_norm);
+    // Relative measures as DIMACS and CSDP define them: gap / (1 + |primal| + |dual|).
+    const double scale = 1.0 + std::abs(primal) + std::abs(dual);
+    const double mu = xy / nu;
+    if (options.verbose) {
+      std::fprintf(stderr,
+                   "[primal-dual] it %3d  c'x % .10e  dual % .10e  <X,Y> %9.2e  p_inf %8.1e  "
+                   "d_inf %8.1e\n",
+                   iteration, primal, dual, xy, p_inf, d_inf);
+    }
+    if (options.progress) options.progress({"primal-dual", iteration, primal, xy});
+    // Candidate warm start for a fallback (its strict feasibility is checked when it is used).
+    if (p_inf <= settings.feasibility_tolerance && (best_x.size() == 0 || primal < c.dot(best_x))) {
+      best_x = x;
+    }
+    if (xy <= options.tolerance * scale && std::abs(primal - dual) <= options.tolerance * scale &&
+        p_inf <= settings.feasibility_tolerance && d_inf <= settings.feasibility_tolerance) {
+      break;
+    }
+    if (iteration >= max_iterations) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: iteration limit reached (relative gap " +
+                                         std::to_string(xy / scale) + ")");
+    }
+    if (!x.allFinite() || x.lpNorm<Eigen::Infinity>() > 1e12 * (1.0 + x_init) ||
+        dual > 1e12 * (1.0 + std::abs(primal)) || xy > 1e20) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError,
+                  "primal-dual: iterates diverge (infeasible or unbounded problem suspect)");
+    }
+    // Stagnation: no progress in the merit ⟨X,Y⟩ + residuals over several iterations.
+    const double merit = xy / scale + p_inf + d_inf;
+    if (merit < 0.9 * best_merit) {
+      best_merit = merit;
+      stalled = 0;
+    } else if (++stalled >= 8) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: no progress (infeasible or ill-posed suspect)");
+    }
+
+    // Newton matrix and its factorisation (shared by predictor and corrector).
+    if (!newton_matrix(G, &M)) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: Newton matrix could not be assembled");
+    }
+    for (int j = 0; j < nb; ++j) work[j] = G[j] * R[j] * G[j];
+    lmi.Adjoint(work, &grg_adjoint);
+    // Predictor (σ = 0, no correction): Dp = 0. Factorises M (shared with the corrector).
+    std::vector<MatrixXd> Dp(static_cast<size_t>(nb));
+    for (int j = 0; j < nb; ++j) Dp[j].setZero(lmi.block_dim(j), lmi.block_dim(j));
+    if (!directions(Dp, true)) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: Newton matrix is not positive definite");
+    }
+    double alpha_p = 0.0, alpha_d = 0.0;
+    step_lengths(&alpha_p, &alpha_d);
+    // Predicted complementarity and Mehrotra's centring parameter; D_X = Λ^½ Sx Λ^½ and
+    // D_Y = Λ^½ Sy Λ^½ are the scaled predictor directions.
+    double xy_affine = 0.0;
+    for (int j = 0; j < nb; ++j) {
+      const VectorXd root = scaling[j].lambda.cwiseSqrt();
+      DXa[j] = root.asDiagonal() * Sx[j] * root.asDiagonal();
+      DYa[j] = root.asDiagonal() * Sy[j] * root.asDiagonal();
+      // tr((Λ + α_p D_X)(Λ + α_d D_Y))
+      const VectorXd& lambda = scaling[j].lambda;
+      xy_affine += lambda.squaredNorm() + alpha_p * lambda.dot(DXa[j].diagonal()) +
+                   alpha_d * lambda.dot(DYa[j].diagonal()) +
+                   alpha_p * alpha_d * DXa[j].cwiseProduct(DYa[j]).sum();
+    }
+    const double ratio = std::clamp(xy_affine / xy, 0.0, 1.0);
+    const double shortest = std::min(alpha_p, alpha_d);
+    const double sigma = std::min(1.0, std::pow(ratio, std::max(1.0, 3.0 * shortest * shortest)));
+
+    // Corrector: Dp = (2σμ I − (D_X D_Y + D_Y D_X)) ./ (λ_a + λ_b) (Λ D + D Λ = rhs, + Λ).
+    for (int j = 0; j < nb; ++j) {
+      const VectorXd& lambda = scaling[j].lambda;
+      const int dim = static_cast<int>(lambda.size());
+      MatrixXd& D = Dp[j];
+      if (settings.second_order) {
+        D.noalias() = -DXa[j] * DYa[j];
+        D = (D + D.transpose()).eval();
+      }
+      D.diagonal().array() += 2.0 * sigma * mu;
+      for (int b = 0; b < dim; ++b) {
+        for (int a = 0; a < dim; ++a) D(a, b) /= lambda(a) + lambda(b);
+      }
+    }
+    if (!directions(Dp, false)) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kError, "primal-dual: corrector solve failed");
+    }
+    step_lengths(&alpha_p, &alpha_d);
+    x += alpha_p * dx;
+    for (int j = 0; j < nb; ++j) {
+      // ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ.
+      const Scaling& s = scaling[j];
+      const MatrixXd WL = s.W * s.lambda.asDiagonal();
+      X[j] = Symmetrised(X[j] + alpha_p * dX[j]);
+      Y[j] = Symmetrised(Y[j] + alpha_d * (WL * Sy[j] * WL.transpose()));
+    }
+  }
+
+  // Converged: x must be strictly feasible (F(x) = X + R with R negligible).
+  result.iterations = iteration;
+  result.x = x;
+  result.objective = c.dot(x);
+  result.Z = Y;
+  double dual = 0.0, z_min = std::numeric_limits<double>::infinity();
+  double f_min = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < nb; ++j) {
+    dual -= F0[j].cwiseProduct(Y[j]).sum();
+    z_min = std::min(z_min, MinEigenvalue(Y[j]));
+    f_min = std::min(f_min, MinEigenvalue(Symmetrised(lmi.BlockValue(j, x))));
+  }
+  result.dual_objective = dual;
+  result.duality_gap = result.objective - dual;
+  lmi.Adjoint(Y, &adjoint);
+  result.errors.primal_infeasibility = (adjoint - c).norm() / (1.0 + c_norm);
+  result.errors.primal_cone = std::max(0.0, -z_min) / (1.0 + c_norm);
+  result.errors.dual_infeasibility = std::max(0.0, -f_min) / (1.0 + f0_norm);
+  result.errors.gap =
+      std::abs(result.objective - dual) / (1.0 + std::abs(result.objective) + std::abs(dual));
+  if (!strictly_feasible(x) || !(f_min > 0.0)) {
+    std::ostringstream msg;
+    msg << "primal-dual: converged but F(x) is not strictly positive definite (λ_min = " << f_min
+        << ")";
+    return fail(SdpStatus::kError, msg.str());
+  }
+  result.status = SdpStatus::kOptimal;
+  return result;
+}
+
+}  // namespace gyrosyn::solvers
