@@ -11,7 +11,9 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -284,6 +286,28 @@ TEST(IpoptCenteringTest, AlternatesBetweenBarriersOfDifferentSize) {
     EXPECT_EQ(p.status, CenteringResult::Status::kCentered) << p.message;
     ASSERT_TRUE(NewtonSystem(shifted, c1, 1.0, y, &lambda));
     ExpectCentred(lambda, 0.5, p.iterations);
+  }
+}
+
+// Concurrent solves (sweeps, the job service) interleave their centrings under the process-wide
+// Ipopt lock; each keeps its own Ipopt application, linear solver and factorisation, so every
+// thread gets the serial answer bit for bit.
+TEST(IpoptCenteringTest, ConcurrentSolvesGiveTheSerialAnswer) {
+  const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/control2.dat-s";
+  if (!std::ifstream(path)) GTEST_SKIP() << "missing " << path;
+  const SdpProblem problem = ReadSdpaFile(path);
+  const SdpResult serial = MakeSdpSolver("ipopt")->Solve(problem);
+  ASSERT_EQ(serial.status, SdpStatus::kOptimal) << serial.BriefReport();
+  std::vector<SdpResult> results(4);
+  std::vector<std::thread> threads;
+  for (SdpResult& r : results) {
+    threads.emplace_back([&problem, &r] { r = MakeSdpSolver("ipopt")->Solve(problem); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const SdpResult& r : results) {
+    EXPECT_EQ(r.status, SdpStatus::kOptimal) << r.BriefReport();
+    EXPECT_EQ(r.objective, serial.objective);
+    EXPECT_EQ(r.iterations, serial.iterations);
   }
 }
 
