@@ -102,6 +102,7 @@ bool SolveEquilibratedSparse(Eigen::SparseMatrix<double>* H, const Eigen::Vector
   }
   double shift = 0.0;
   while (!chol->Factorize(*H, shift)) {
+    if (chol->failure_fatal()) return false;  // out of memory etc.: a shift does not help
     shift = shift == 0.0 ? 1e-14 : shift * 100.0;
     if (shift > 1e-4) return false;
   }

@@ -129,8 +129,10 @@ bool SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& lower, double 
   const int ok = cholmod_factorize_p(&a, beta, nullptr, 0, s.factor, &s.common);
   if (!ok || s.common.status < CHOLMOD_OK) {
     message_ = "factorisation failed: " + StatusText(s.common.status);
+    failure_fatal_ = true;
     return false;
   }
+  failure_fatal_ = false;
   if (s.common.status == CHOLMOD_NOT_POSDEF || s.factor->minor < s.factor->n) {
     message_ = "matrix not positive definite (pivot " + std::to_string(s.factor->minor) + ")";
     return false;

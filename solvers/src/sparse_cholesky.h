@@ -39,6 +39,9 @@ class SparseCholesky {
   /// Peak memory CHOLMOD allocated so far (bytes).
   double peak_memory() const;
   const std::string& message() const { return message_; }
+  /// The last failure was fatal (out of memory, invalid input, ...), not "not positive
+  /// definite": retrying with a diagonal shift is pointless.
+  bool failure_fatal() const { return failure_fatal_; }
 
  private:
   struct Impl;
@@ -47,6 +50,7 @@ class SparseCholesky {
   double flops_ = 0.0;
   std::string ordering_;
   std::string message_;
+  bool failure_fatal_ = false;
 };
 
 }  // namespace gyrosyn::solvers::internal

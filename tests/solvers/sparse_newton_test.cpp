@@ -164,6 +164,7 @@ TEST(SparseCholesky, FactorsSolvesAndReportsIndefiniteMatrices) {
   bad.coeffRef(20, 20) = -5.0;
   EXPECT_FALSE(chol.Factorize(bad, 0.0));
   EXPECT_NE(chol.message().find("not positive definite"), std::string::npos) << chol.message();
+  EXPECT_FALSE(chol.failure_fatal());  // recoverable: a shift may help
   EXPECT_FALSE(chol.Solve(b, &x));
   // ... and recovers with a large enough shift.
   EXPECT_TRUE(chol.Factorize(bad, 10.0)) << chol.message();
