@@ -141,6 +141,8 @@ void DispatchKernel(bool sym_t, bool sym_u, const KernelArgs& a) {
 
 // β with P = β R exactly (up to rounding), or NaN.
 double ProportionalFactor(const Eigen::MatrixXd& P, const Eigen::MatrixXd& R) {
+  // Only same-shaped P and R can be proportional (the element-wise products below need it).
+  if (P.rows() != R.rows() || P.cols() != R.cols()) return std::numeric_limits<double>::quiet_NaN();
   const double rr = R.squaredNorm();
   if (!(rr > 0.0)) return std::numeric_limits<double>::quiet_NaN();
   const double beta = (P.array() * R.array()).sum() / rr;

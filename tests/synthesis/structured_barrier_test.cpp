@@ -175,6 +175,23 @@ TEST(StructuredBarrierTest, ValuesAndFlatLayout) {
                std::invalid_argument);
 }
 
+// P = βR is detected only for same-shaped P and R (a general 2×3 variable has P dim×2 and R
+// dim×3: comparing them element-wise read past the end of P before).
+TEST(StructuredBarrierTest, ProportionalTermsNeedTheSameShape) {
+  StructuredLmiProblem p;
+  const int s = p.AddVariable("S", 3, 3, true);
+  const int g = p.AddVariable("G", 2, 3, false);
+  const int b = p.AddBlock(MatrixXd::Identity(4, 4));
+  std::mt19937 rng(3);
+  const MatrixXd R = Random(4, 3, &rng);
+  p.AddTerm(b, -0.25 * R, R, {{s, 1.0}});
+  p.AddTerm(b, R.leftCols(2), R, {{g, 1.0}});
+  const auto& terms = p.blocks()[b].terms;
+  ASSERT_EQ(terms.size(), 2u);
+  EXPECT_DOUBLE_EQ(terms[0].p_over_r, -0.25);
+  EXPECT_TRUE(std::isnan(terms[1].p_over_r));
+}
+
 // The gain-scheduled LMIs themselves (all three Lyapunov structures, both γ modes): the
 // structured problem and its SDPA export agree at random points (shifted into the domain).
 TEST(StructuredBarrierTest, GainScheduledLmisMatchGenericBarrier) {
