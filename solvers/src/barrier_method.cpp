@@ -333,7 +333,8 @@ void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, Sd
         const Eigen::MatrixXd linear = barrier.BlockValue(j, d) - offset[j];
         Eigen::MatrixXd z = (S[j] - S[j] * linear * S[j]) / t;
         z = 0.5 * (z + z.transpose());
-        if (MinEigenvalue(z) < 0.0) corrected = false;
+        // Negative beyond rounding (control6: −6e-15 with ‖Z‖ = 0.8 is rounding).
+        if (MinEigenvalue(z) < -1e-12 * z.norm()) corrected = false;
         result->Z.push_back(std::move(z));
       }
     }
