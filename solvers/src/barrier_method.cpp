@@ -47,7 +47,8 @@ class PathFollower {
         options_(options),
         settings_(settings),
         start_(start),
-        iterations_used_(iterations_used) {}
+        iterations_used_(iterations_used),
+        system_(settings.linear_solver) {}
 
   // Follows the central path of t·cᵀx + φ from the strictly feasible *x.
   PathResult Run(LmiBarrier& barrier, const Eigen::VectorXd& c, Eigen::VectorXd* x,
@@ -211,10 +212,10 @@ class PathFollower {
     Eigen::VectorXd d, v;
     if (!centering_.LastNewtonSystem(c, &d, &v)) {
       double phi = 0.0;
-      if (!barrier.Evaluate(*x, 0.0, &phi, &g_, &h_)) return false;
+      if (!system_.Evaluate(barrier, *x, &phi, &g_)) return false;
       g_.noalias() += t * c;
-      if (!internal::SolveEquilibrated(&h_, -g_, &d, &llt_, &scale_)) return false;
-      if (!internal::SolveFactored(h_, llt_, scale_, c, &v)) return false;
+      if (!system_.FactorizeAndSolve(-g_, &d)) return false;
+      if (!system_.Solve(c, &v)) return false;
     }
     double phi = 0.0;
     Eigen::VectorXd y = *x + d;
@@ -259,12 +260,18 @@ class PathFollower {
                   double nu) const {
     const double fallback = nu / std::max(1.0, std::abs(c.dot(x)));
     double phi = 0.0;
-    Eigen::VectorXd g;
-    Eigen::MatrixXd H;
-    if (!barrier.Evaluate(x, 0.0, &phi, &g, &H)) return fallback;
-    Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(H);
-    if (ldlt.info() != Eigen::Success) return fallback;
-    const Eigen::VectorXd hc = ldlt.solve(c);
+    Eigen::VectorXd g, hc;
+    internal::HessianFactorization system(settings_.linear_solver);  // freed on return
+    if (system.UsesSparse(barrier)) {
+      if (!system.Evaluate(barrier, x, &phi, &g)) return fallback;
+      if (!system.FactorizeAndSolve(c, &hc)) return fallback;
+    } else {
+      Eigen::MatrixXd H;
+      if (!barrier.Evaluate(x, 0.0, &phi, &g, &H)) return fallback;
+      Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(H);
+      if (ldlt.info() != Eigen::Success) return fallback;
+      hc = ldlt.solve(c);
+    }
     const double denom = c.dot(hc);
     const double t = -g.dot(hc) / denom;
     if (!std::isfinite(t) || t <= 0.0) return fallback;
@@ -293,25 +300,26 @@ class PathFollower {
   const BarrierSettings& settings_;
   Clock::time_point start_;
   int* iterations_used_;
-  Eigen::VectorXd g_, scale_;  // predictor workspace
-  Eigen::MatrixXd h_;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
+  Eigen::VectorXd g_;  // predictor workspace
+  // Predictor fallback when the centring cannot give its Newton system: dense or CHOLMOD.
+  internal::HessianFactorization system_;
 };
 
 // Dual matrices at the (approximate) centre x for parameter t. The Newton step d of
 // t·cᵀx + φ at x gives Z_j = (S_j − S_j L_j(d) S_j)/t, which satisfies tr(L_ij Z_j) = c_i up to
 // linear algebra and is positive definite when the Newton decrement is below 1; if it is not
 // (or the system cannot be solved), Z_j = S_j/t is used instead.
-void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, SdpResult* result) {
+void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
+                     const NewtonLinearSolver& linear_solver, SdpResult* result) {
   const int m = barrier.num_vars();
   const Eigen::VectorXd& x = result->x;
   result->objective = c.dot(x);
   result->duality_gap = barrier.barrier_parameter() / t;
   double phi = 0.0;
   Eigen::VectorXd g;
-  Eigen::MatrixXd H;
+  internal::HessianFactorization system(linear_solver);
   result->Z.clear();
-  if (!barrier.Evaluate(x, 0.0, &phi, &g, &H)) {
+  if (!system.Evaluate(barrier, x, &phi, &g)) {
     result->dual_objective = std::numeric_limits<double>::quiet_NaN();
     return;
   }
@@ -324,9 +332,8 @@ void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t, Sd
 
   bool corrected = false;
   g.noalias() += t * c;
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt;
   Eigen::VectorXd d;
-  if (internal::SolveEquilibrated(&H, -g, &d, &llt)) {
+  if (system.FactorizeAndSolve(-g, &d)) {
     {
       corrected = true;
       for (int j = 0; j < nb && corrected; ++j) {
@@ -495,7 +502,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     result.objective = c.dot(x);
     return finish(SdpStatus::kUnbounded, p2.message, p2.backend_status);
   }
-  if (p2.t > 0.0) FillCertificate(barrier, c, p2.t, &result);
+  if (p2.t > 0.0) FillCertificate(barrier, c, p2.t, settings.linear_solver, &result);
   switch (p2.status) {
     case PathResult::Status::kConverged:
       // "optimal" needs a usable certificate: a dual Z that satisfies tr(L_i Z) = c_i.
