@@ -119,6 +119,13 @@ int main(int argc, char** argv) {
       backend_options[option.substr(0, eq)] = option.substr(eq + 1);
     } else if (arg == "--verbose") {
       verbose = true;
+    } else if (arg == "--help" || arg == "-h" || (!arg.empty() && arg[0] == '-')) {
+      std::ostream& out = arg == "--help" || arg == "-h" ? std::cout : std::cerr;
+      out << "usage: sdplib_bench [problem ...] [--solvers ipopt,newton,csdp,sdpa,dsdp] "
+             "[--out FILE] [--repeat N] [--ipopt-option NAME=VALUE ...] [--verbose]\n"
+             "Problems are SDPLIB names in "
+          << GYROSYN_SDPLIB_DIR << " (default: control1-7, truss1-4, theta1, mcp100, hinf1-6).\n";
+      return &out == &std::cout ? 0 : 2;
     } else {
       problems.push_back(arg);
     }
@@ -144,8 +151,9 @@ int main(int argc, char** argv) {
     try {
       problem = gyrosyn::solvers::ReadSdpaFile(path);
     } catch (const std::exception& e) {
+      // A missing or malformed problem is an error: no partial table is written.
       std::cerr << e.what() << "\n";
-      continue;
+      return 1;
     }
     const auto known = kKnownOptimum.find(name);
     const double opt = known == kKnownOptimum.end() ? std::nan("") : known->second;
