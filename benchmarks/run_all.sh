@@ -8,6 +8,7 @@
 #
 # Tables (each also runnable on its own, see the README):
 #   sdplib.md      SDP solvers on SDPLIB (ipopt, newton vs CSDP, SDPA, DSDP)      run_sdplib.sh
+#   sparse_newton.md  newton's CHOLMOD path vs dense and CSDP on sparse chain SDPs sparse_newton_bench
 #   synthesis.md   solvers on the gain-scheduling LMIs, r = 2…6, grids 11/21/41   synthesis_bench
 #   reduction.md   proposed plane reductions vs conventional, band errors, time  reduction_bench
 #   simulation.md  run-up simulation and frozen-speed response wall time          simulation_bench
@@ -33,7 +34,7 @@ update_readme() {
     {
       sed -n '1,/<!-- benchmarks:begin -->/p' "$readme"
       echo
-      for f in machine sdplib synthesis reduction simulation serve; do
+      for f in machine sdplib sparse_newton synthesis reduction simulation serve; do
         [ -f "$results/$f.md" ] || continue
         # Demote the tables' headings by two levels so they nest under the README's section.
         sed 's/^# /### /; s/^## /#### /' "$results/$f.md"
@@ -51,7 +52,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" -j"$(nproc)" --target sdplib_bench synthesis_bench reduction_bench \
-  simulation_bench serve_load_bench gyrosyn
+  simulation_bench serve_load_bench sparse_newton_bench gyrosyn
 
 # --- machine description -------------------------------------------------------------------
 machine=$results/machine.md
@@ -78,12 +79,14 @@ if [ $quick = 1 ]; then
     --time-limit 120 --out "$results/synthesis.md"
   "$build/benchmarks/reduction_bench" --orders 2,3,4 --repeat 3 --out "$results/reduction.md"
   "$build/benchmarks/simulation_bench" --repeat 1 --out "$results/simulation.md"
+  "$build/benchmarks/sparse_newton_bench" --nodes 100,333 --out "$results/sparse_newton.md"
 else
   "$here/benchmarks/run_sdplib.sh" "$build" --out "$results/sdplib.md"
   "$build/benchmarks/synthesis_bench" --orders 2,3,4,5,6 --grids 11,21,41 --time-limit 600 \
     --out "$results/synthesis.md"
   "$build/benchmarks/reduction_bench" --out "$results/reduction.md"
   "$build/benchmarks/simulation_bench" --out "$results/simulation.md"
+  "$build/benchmarks/sparse_newton_bench" --nodes 100,333,1000 --out "$results/sparse_newton.md"
 fi
 # Service throughput/latency: small jobs, 1 and 2 workers (bounded: 40 jobs, 300 s).
 {

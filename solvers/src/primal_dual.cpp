@@ -235,9 +235,9 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   double best_merit = std::numeric_limits<double>::infinity();
   int stalled = 0;
 
-  // Step lengths of (ΔX, ΔY) to the boundary (scaled by τ, at most 1).
-  // Step lengths from the scaled directions Sx_j = Wᵀ ΔX W and Sy_j = Λ⁻¹ Uᵀ ΔY U Λ⁻¹
-  // (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, likewise for Y), each at most 1 and τ of the way.
+  // Step lengths of (ΔX, ΔY), each at most 1 and τ of the way to the boundary, from the scaled
+  // directions Sx_j = Wᵀ ΔX W and Sy_j = Λ^-½ D_Y Λ^-½ (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, and
+  // likewise for Y).
   auto step_lengths = [&](double* alpha_p, double* alpha_d) {
     double ap = 1.0, ad = 1.0;
     for (int j = 0; j < nb; ++j) {
@@ -247,10 +247,10 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     *alpha_p = ap;
     *alpha_d = ad;
   };
-  // Directions for the complementarity target E_j = Λ^-½ (D_j − Λ) Λ^-½ + ... given as
-  // Dp_j = D_j + Λ (the scaled rhs of "ΔY + G ΔX G = Rc", formed without the cancellation of
-  // −Λ against Λ): solves M Δx = A*(W Λ^½ Dp Λ^½ Wᵀ) − A*(G R G) − c, then ΔX = L(Δx) + R,
-  // Sx = Wᵀ ΔX W and Sy = Λ^-½ Dp Λ^-½ − I − Sx (from D_X + D_Y = Dp − Λ in scaled terms).
+  // Directions for the scaled complementarity target D_X + D_Y = Dp − Λ (see the file
+  // comment; Dp is formed without the cancellation of −Λ against Λ): solves
+  // M Δx = A*(W Λ^½ Dp Λ^½ Wᵀ) − A*(G R G) − c (factorising M first if `first`), then
+  // ΔX = L(Δx) + R, Sx = Wᵀ ΔX W and Sy = Λ^-½ Dp Λ^-½ − I − Sx.
   VectorXd grg_adjoint;  // A*(G R G) of the current iterate
   auto directions = [&](const std::vector<MatrixXd>& Dp, bool first) -> bool {
     for (int j = 0; j < nb; ++j) {
