@@ -6,12 +6,23 @@
 #pragma once
 
 #include <cmath>
+#include <random>
 
 #include <Eigen/Dense>
 
 #include "gyrosyn/model/lpv_plant.h"
 
 namespace gyrosyn::testing {
+
+/// rows × cols matrix of independent standard normal entries, drawn column by column.
+inline Eigen::MatrixXd RandomMatrix(int rows, int cols, std::mt19937* rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::MatrixXd m(rows, cols);
+  for (int j = 0; j < cols; ++j) {
+    for (int i = 0; i < rows; ++i) m(i, j) = normal(*rng);
+  }
+  return m;
+}
 
 inline model::LpvPlant MakeModalTestPlant(int r, int nb = 2, double pmax = 1571.0) {
   model::LpvPlant plant;

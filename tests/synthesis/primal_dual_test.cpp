@@ -24,15 +24,7 @@ using solvers::SdpResult;
 using solvers::SdpStatus;
 using solvers::StructuredLmiBarrier;
 using solvers::StructuredLmiProblem;
-
-MatrixXd Random(int rows, int cols, std::mt19937* rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
-  MatrixXd m(rows, cols);
-  for (int j = 0; j < cols; ++j) {
-    for (int i = 0; i < rows; ++i) m(i, j) = normal(*rng);
-  }
-  return m;
-}
+using testing::RandomMatrix;
 
 solvers::ScaledNewtonMatrix NewtonMatrixOf(StructuredLmiBarrier* barrier) {
   return [barrier](const std::vector<MatrixXd>& G, MatrixXd* M) {
@@ -70,7 +62,7 @@ TEST(PrimalDualTest, ScaledHessianMatchesTheTraceFormula) {
   std::mt19937 rng(5);
   std::vector<MatrixXd> G(static_cast<size_t>(nb));
   for (int j = 0; j < nb; ++j) {
-    const MatrixXd a = Random(barrier.block_dim(j), barrier.block_dim(j), &rng);
+    const MatrixXd a = RandomMatrix(barrier.block_dim(j), barrier.block_dim(j), &rng);
     G[j] = a * a.transpose() + MatrixXd::Identity(a.rows(), a.rows());
   }
   MatrixXd M;

@@ -20,15 +20,7 @@ using Eigen::VectorXd;
 using solvers::SdpLmiBarrier;
 using solvers::StructuredLmiBarrier;
 using solvers::StructuredLmiProblem;
-
-MatrixXd Random(int rows, int cols, std::mt19937* rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
-  MatrixXd m(rows, cols);
-  for (int j = 0; j < cols; ++j) {
-    for (int i = 0; i < rows; ++i) m(i, j) = normal(*rng);
-  }
-  return m;
-}
+using testing::RandomMatrix;
 
 // Mixed problem: two symmetric 3×3 variables sharing a term (with coefficients), a general 2×3
 // and a symmetric 2×2 variable, blocks of different sizes with several terms each.
@@ -39,14 +31,14 @@ StructuredLmiProblem MakeRandomProblem(std::mt19937* rng) {
   const int s2 = p.AddVariable("S2", 3, 3, true);
   const int w = p.AddVariable("W", 2, 2, true);
   p.AddObjective(w, MatrixXd::Identity(2, 2));
-  p.AddObjective(s1, Random(3, 3, rng));
+  p.AddObjective(s1, RandomMatrix(3, 3, rng));
   for (int dim : {6, 5, 7}) {
-    const MatrixXd c = Random(dim, dim, rng);
+    const MatrixXd c = RandomMatrix(dim, dim, rng);
     const int b = p.AddBlock(c * c.transpose() + dim * MatrixXd::Identity(dim, dim));
-    p.AddTerm(b, Random(dim, 3, rng), Random(dim, 3, rng), {{s1, 1.0}, {s2, 0.37}});
-    p.AddTerm(b, Random(dim, 2, rng), Random(dim, 3, rng), {{g, 1.0}});
-    p.AddTerm(b, Random(dim, 3, rng), Random(dim, 3, rng), {{s2, -0.8}});
-    if (dim != 5) p.AddTerm(b, Random(dim, 2, rng), Random(dim, 2, rng), {{w, 1.0}});
+    p.AddTerm(b, RandomMatrix(dim, 3, rng), RandomMatrix(dim, 3, rng), {{s1, 1.0}, {s2, 0.37}});
+    p.AddTerm(b, RandomMatrix(dim, 2, rng), RandomMatrix(dim, 3, rng), {{g, 1.0}});
+    p.AddTerm(b, RandomMatrix(dim, 3, rng), RandomMatrix(dim, 3, rng), {{s2, -0.8}});
+    if (dim != 5) p.AddTerm(b, RandomMatrix(dim, 2, rng), RandomMatrix(dim, 2, rng), {{w, 1.0}});
   }
   return p;
 }
@@ -94,7 +86,7 @@ TEST(StructuredBarrierTest, MatchesGenericBarrierOnRandomProblems) {
   std::mt19937 rng(42);
   for (int trial = 0; trial < 5; ++trial) {
     const StructuredLmiProblem problem = MakeRandomProblem(&rng);
-    VectorXd x = 0.05 * Random(problem.num_vars(), 1, &rng);
+    VectorXd x = 0.05 * RandomMatrix(problem.num_vars(), 1, &rng);
     ExpectSameAsGeneric(problem, x, 0.0);
     ExpectSameAsGeneric(problem, x, 0.3);  // phase-I shift
   }
@@ -104,7 +96,7 @@ TEST(StructuredBarrierTest, DerivativesMatchFiniteDifferences) {
   std::mt19937 rng(7);
   const StructuredLmiProblem problem = MakeRandomProblem(&rng);
   StructuredLmiBarrier barrier(problem);
-  const VectorXd x = 0.05 * Random(problem.num_vars(), 1, &rng);
+  const VectorXd x = 0.05 * RandomMatrix(problem.num_vars(), 1, &rng);
   double value = 0;
   VectorXd g;
   MatrixXd H;
@@ -130,7 +122,7 @@ TEST(StructuredBarrierTest, RejectsPointsOutsideTheCone) {
   std::mt19937 rng(3);
   const StructuredLmiProblem problem = MakeRandomProblem(&rng);
   StructuredLmiBarrier barrier(problem);
-  const VectorXd x = 1e3 * Random(problem.num_vars(), 1, &rng);
+  const VectorXd x = 1e3 * RandomMatrix(problem.num_vars(), 1, &rng);
   double value = 0;
   EXPECT_FALSE(barrier.Evaluate(x, &value));
   // A large enough shift brings it back into the domain.
@@ -183,7 +175,7 @@ TEST(StructuredBarrierTest, ProportionalTermsNeedTheSameShape) {
   const int g = p.AddVariable("G", 2, 3, false);
   const int b = p.AddBlock(MatrixXd::Identity(4, 4));
   std::mt19937 rng(3);
-  const MatrixXd R = Random(4, 3, &rng);
+  const MatrixXd R = RandomMatrix(4, 3, &rng);
   p.AddTerm(b, -0.25 * R, R, {{s, 1.0}});
   p.AddTerm(b, R.leftCols(2), R, {{g, 1.0}});
   const auto& terms = p.blocks()[b].terms;
@@ -208,7 +200,7 @@ TEST(StructuredBarrierTest, GainScheduledLmisMatchGenericBarrier) {
       opts.gamma_mode = mode;
       const auto s = synthesis::internal::BuildStructure(
           plant, opts, synthesis::internal::SynthesisSpeeds(plant, opts));
-      const VectorXd x = Random(s.problem.num_vars(), 1, &rng);
+      const VectorXd x = RandomMatrix(s.problem.num_vars(), 1, &rng);
       double lowest = 0;
       for (int j = 0; j < static_cast<int>(s.problem.blocks().size()); ++j) {
         lowest = std::min(
