@@ -18,15 +18,15 @@
 #include <thread>
 #include <vector>
 
+#include "gyrosyn/formats/gain_files.h"
+#include "gyrosyn/formats/output.h"
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
-#include "gyrosyn/synthesis/gain_table.h"
-#include "gyrosyn/synthesis/lq.h"
-#include "gyrosyn/formats/gain_files.h"
-#include "gyrosyn/formats/output.h"
 #include "gyrosyn/simulation/run_up.h"
 #include "gyrosyn/simulation/unbalance_response.h"
+#include "gyrosyn/synthesis/gain_table.h"
+#include "gyrosyn/synthesis/lq.h"
 
 using namespace gyrosyn;
 using namespace gyrosyn::synthesis;
@@ -41,8 +41,8 @@ GainTable LqTable(const model::LpvPlant& plant, int points) {
     const double p = plant.pmax * k / (points - 1);
     const LqrDesign lqr = DesignLqr(plant, w, p);
     const ObserverDesign obs = DesignObserver(plant, w, p);
-    if (!lqr.ok || !obs.ok) {
-      std::cerr << "LQ design failed: " << lqr.message << obs.message << "\n";
+    if (!lqr.ok() || !obs.ok()) {
+      std::cerr << "LQ design failed: " << lqr.status.message() << obs.status.message() << "\n";
       std::exit(1);
     }
     t.speeds.push_back(p);
@@ -50,8 +50,8 @@ GainTable LqTable(const model::LpvPlant& plant, int points) {
     t.L.push_back(obs.L);
   }
   const ConventionalLq lq = DesignConventionalLq(plant, w);
-  if (!lq.ok) {
-    std::cerr << lq.message << "\n";
+  if (!lq.ok()) {
+    std::cerr << lq.status.message() << "\n";
     std::exit(1);
   }
   t.lq.p = lq.p;

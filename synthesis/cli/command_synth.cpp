@@ -40,7 +40,7 @@ class SynthCommand : public Command {
     options.export_sdpa = export_sdpa_;
     options.log = [](const std::string& line) { std::cout << "gyrosyn synth: " << line << "\n"; };
     const SynthesisJobOutcome outcome = RunSynthesisJob(job, options);
-    if (!outcome.ok) return Fail(outcome.message);
+    if (!outcome.ok()) return Fail(outcome.status.message());
     std::cout << outcome.Summary();
 
     for (const std::string& warning : WriteSynthesisJobFiles(outcome, out_)) {

@@ -19,7 +19,7 @@ SynthesisResult Solve(const model::LpvPlant& plant, SynthesisOptions opts,
                       const LyapunovSolution* warm = nullptr) {
   opts.solver = "fast";
   SynthesisResult result = SynthesiseGainScheduled(plant, opts, warm);
-  EXPECT_TRUE(result.ok) << result.message << " / " << result.solver.BriefReport();
+  EXPECT_TRUE(result.ok()) << result.status.message() << " / " << result.solver.BriefReport();
   return result;
 }
 
@@ -140,10 +140,10 @@ TEST(GammaPropertiesTest, WarmStartReachesTheColdGamma) {
   const SynthesisResult cold = Solve(plant, refined);
   const SynthesisResult warm = Solve(plant, refined, &coarse.solution);
   EXPECT_NEAR(warm.gamma, cold.gamma, kRel * cold.gamma);
-  EXPECT_NE(warm.message.find("warm"), std::string::npos) << warm.message;
+  EXPECT_NE(warm.note.find("warm"), std::string::npos) << warm.note;
   // Same grid: the previous optimum is (after a tiny shrink) strictly feasible.
   const SynthesisResult again = Solve(plant, Grid(3), &coarse.solution);
-  EXPECT_NE(again.message.find("warm-started"), std::string::npos) << again.message;
+  EXPECT_NE(again.note.find("warm-started"), std::string::npos) << again.note;
   EXPECT_NEAR(again.gamma, coarse.gamma, kRel * coarse.gamma);
   // A solution of another size is ignored (cold start), not an error.
   const SynthesisResult other = Solve(testing::MakeModalTestPlant(1, 1), Grid(3));

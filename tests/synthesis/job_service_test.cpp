@@ -52,7 +52,7 @@ JobServiceOptions Options(const std::string& dir, int workers) {
 /// γ of the same job run directly (the serial reference).
 double DirectGamma(const json& job) {
   const SynthesisJobOutcome out = RunSynthesisJob(ParseJobJson(job, "reference"));
-  EXPECT_TRUE(out.ok) << out.message;
+  EXPECT_TRUE(out.ok()) << out.status.message();
   return out.table.gamma;
 }
 
@@ -228,7 +228,7 @@ TEST(JobServiceTest, NamedInlineAndFileRotorsGiveTheSameResult) {
   JobSpec reference = ParseJobJson(SmallJob(), "reference");
   reference.rotor = rotors.path() + "/heavy.toml";
   const SynthesisJobOutcome direct = RunSynthesisJob(reference);
-  ASSERT_TRUE(direct.ok) << direct.message;
+  ASSERT_TRUE(direct.ok()) << direct.status.message();
   const double light = DirectGamma(SmallJob());
   EXPECT_NE(direct.table.gamma, light);
   std::vector<std::string> sources;

@@ -109,7 +109,7 @@ TEST(LmiTest, SdpaExportRoundTrips) {
 // LMI certificates at the grid points and the gain formula K(p_k) X(θ_k) = Y(θ_k).
 void ExpectCertified(const model::LpvPlant& plant, const SynthesisOptions& opts,
                      const SynthesisResult& result) {
-  ASSERT_TRUE(result.ok) << result.message << " / " << result.solver.BriefReport();
+  ASSERT_TRUE(result.ok()) << result.status.message() << " / " << result.solver.BriefReport();
   EXPECT_NEAR(result.gamma, result.solution.Z.trace(), 1e-12 * result.gamma);
   EXPECT_NEAR(result.gamma, result.solver.objective, 1e-8 * result.gamma);
   ASSERT_EQ(result.K.size(), result.speeds.size());
@@ -174,7 +174,7 @@ TEST(LmiTest, GenericBackendsReachTheSameGamma) {
   opts.grid_points = 4;
   opts.solver = "fast";
   const SynthesisResult fast = SynthesiseGainScheduled(plant, opts);
-  ASSERT_TRUE(fast.ok) << fast.message;
+  ASSERT_TRUE(fast.ok()) << fast.status.message();
   for (const std::string name : {"ipopt", "newton"}) {
     opts.solver = name;
     const SynthesisResult generic = SynthesiseGainScheduled(plant, opts);
@@ -192,8 +192,9 @@ TEST(LmiTest, InfeasibleProblemIsReportedNotThrown) {
   opts.grid_points = 2;
   opts.solver = "fast";
   const SynthesisResult result = SynthesiseGainScheduled(plant, opts);
-  EXPECT_FALSE(result.ok);
-  EXPECT_NE(result.message.find("infeasible"), std::string::npos) << result.message;
+  EXPECT_FALSE(result.ok());
+  EXPECT_NE(result.status.message().find("infeasible"), std::string::npos)
+      << result.status.message();
 }
 
 TEST(LmiTest, BadInputIsRejectedWithTheRuleNamed) {

@@ -71,7 +71,7 @@ TEST_P(ScalarLqrTest, MatchesTheClosedForm) {
     const double R = 1.0 / 0.25;
     const double P = R * (A + std::sqrt(A * A + b * b * Q / R)) / (b * b);
     const LqrDesign lqr = DesignLqr(plant, weights, p);
-    ASSERT_TRUE(lqr.ok) << lqr.message;
+    ASSERT_TRUE(lqr.ok()) << lqr.status.message();
     EXPECT_LT(RelErr(lqr.P(0, 0), P), 1e-10) << "p = " << p;
     EXPECT_LT(RelErr(lqr.K(0, 0), -b * P / R), 1e-10) << "p = " << p;
   }
@@ -89,7 +89,7 @@ TEST_P(ScalarLqrTest, ObserverMatchesTheClosedForm) {
     const double V = 0.09;
     const double S = V * (A + std::sqrt(A * A + c * c * W / V)) / (c * c);
     const ObserverDesign obs = DesignObserver(plant, weights, p);
-    ASSERT_TRUE(obs.ok) << obs.message;
+    ASSERT_TRUE(obs.ok()) << obs.status.message();
     EXPECT_LT(RelErr(obs.S(0, 0), S), 1e-10) << "p = " << p;
     EXPECT_LT(RelErr(obs.L(0, 0), S * c / V), 1e-10) << "p = " << p;
     EXPECT_LT(A - obs.L(0, 0) * c, 0.0);
@@ -121,7 +121,7 @@ TEST(LqTest, LqrSolvesTheRiccatiEquationAndStabilises) {
   const Eigen::MatrixXd R = InputWeight(plant, w);
   for (double p : {0.0, 628.0, 1571.0}) {
     const LqrDesign lqr = DesignLqr(plant, w, p);
-    ASSERT_TRUE(lqr.ok) << lqr.message;
+    ASSERT_TRUE(lqr.ok()) << lqr.status.message();
     const Eigen::MatrixXd A = plant.A(p);
     const Eigen::MatrixXd& P = lqr.P;
     const Eigen::MatrixXd res =
@@ -143,7 +143,7 @@ TEST(LqTest, ObserverGainStabilisesTheErrorDynamics) {
   std::vector<double> speeds;
   for (int k = 0; k <= 10; ++k) speeds.push_back(157.1 * k);
   const ObserverSchedule schedule = DesignObserverSchedule(plant, w, speeds);
-  ASSERT_TRUE(schedule.ok) << schedule.message;
+  ASSERT_TRUE(schedule.ok()) << schedule.status.message();
   ASSERT_EQ(schedule.L.size(), speeds.size());
   for (size_t k = 0; k < speeds.size(); ++k) {
     const Eigen::MatrixXd A = plant.A(speeds[k]);
@@ -153,7 +153,7 @@ TEST(LqTest, ObserverGainStabilisesTheErrorDynamics) {
     EXPECT_LT(model::MaxRealPart(A - L * plant.C), 0.0) << "p = " << speeds[k];
     // L = S Cᵀ V⁻¹ with S the stabilising filter Riccati solution.
     const ObserverDesign obs = DesignObserver(plant, w, speeds[k]);
-    ASSERT_TRUE(obs.ok);
+    ASSERT_TRUE(obs.ok());
     const Eigen::MatrixXd& S = obs.S;
     const Eigen::MatrixXd res =
         A * S + S * A.transpose() - S * plant.C.transpose() * plant.C * S / v + Bw * Bw.transpose();
@@ -168,7 +168,7 @@ TEST(LqTest, LowerBoundIsTheMaximumOfThePointwiseCosts) {
   const Eigen::MatrixXd Bw = DisturbanceInput(plant, GammaMode::kPhysical);
   const std::vector<double> speeds = {0.0, 500.0, 1042.0, 1571.0};
   const LqrLowerBound bound = PointwiseLqrBound(plant, w, Bw, speeds);
-  ASSERT_TRUE(bound.ok) << bound.message;
+  ASSERT_TRUE(bound.ok()) << bound.status.message();
   ASSERT_EQ(bound.pointwise.size(), speeds.size());
   double best = 0.0;
   for (size_t k = 0; k < speeds.size(); ++k) {
@@ -185,7 +185,7 @@ TEST(LqTest, LowerBoundIsTheMaximumOfThePointwiseCosts) {
 TEST(LqTest, ConventionalControllerStabilisesTheReducedPlantAtItsDesignSpeed) {
   const model::LpvPlant& plant = DefaultPlant();
   const ConventionalLq lq = DesignConventionalLq(plant, Weights{});
-  ASSERT_TRUE(lq.ok) << lq.message;
+  ASSERT_TRUE(lq.ok()) << lq.status.message();
   EXPECT_EQ(lq.p, 1042.0);
   const int n = plant.states();
   Eigen::MatrixXd acl(2 * n, 2 * n);
@@ -225,9 +225,9 @@ void ExpectLqAtEverySpeed(const model::LpvPlant& plant, int points, double resid
   double worst_lqr = 0.0, worst_obs = 0.0;
   for (double p : Grid(plant, points)) {
     const LqrDesign lqr = DesignLqr(plant, w, p);
-    ASSERT_TRUE(lqr.ok) << lqr.message;
+    ASSERT_TRUE(lqr.ok()) << lqr.status.message();
     const ObserverDesign obs = DesignObserver(plant, w, p);
-    ASSERT_TRUE(obs.ok) << obs.message;
+    ASSERT_TRUE(obs.ok()) << obs.status.message();
     const Eigen::MatrixXd A = plant.A(p);
     EXPECT_LT(model::MaxRealPart(A + plant.B * lqr.K), 0.0) << "p = " << p;
     EXPECT_LT(model::MaxRealPart(A - obs.L * plant.C), 0.0) << "p = " << p;
@@ -286,7 +286,7 @@ TEST(LqRiccatiTest, LowerBoundIsTheSameForEveryMethod) {
   const Eigen::VectorXd t = plant.state_scale;
   const std::vector<double> speeds = Grid(plant, 21);
   const LqrLowerBound bound = PointwiseLqrBound(plant, Weights{}, Bw, speeds);
-  ASSERT_TRUE(bound.ok) << bound.message;
+  ASSERT_TRUE(bound.ok()) << bound.status.message();
   const Eigen::MatrixXd bw_scaled = t.cwiseInverse().asDiagonal() * Bw;  // Bwᵀ P Bw = b̃ᵀ P̃ b̃
   for (model::CareMethod method :
        {model::CareMethod::kSchur, model::CareMethod::kGeneralisedSchurUnbalanced}) {
@@ -429,10 +429,10 @@ TEST_P(LowerBoundVsGammaTest, GammaIsAtLeastTheLowerBound) {
   opts.lyapunov = std::get<0>(GetParam());
   opts.gamma_mode = std::get<1>(GetParam());
   const SynthesisResult result = SynthesiseGainScheduled(plant, opts);
-  ASSERT_TRUE(result.ok) << result.message;
+  ASSERT_TRUE(result.ok()) << result.status.message();
   const LqrLowerBound bound = PointwiseLqrBound(
       plant, opts.weights, DisturbanceInput(plant, opts.gamma_mode), result.speeds);
-  ASSERT_TRUE(bound.ok) << bound.message;
+  ASSERT_TRUE(bound.ok()) << bound.status.message();
   EXPECT_GT(bound.gamma_lower_bound, 0.0);
   EXPECT_GE(result.gamma, bound.gamma_lower_bound * (1.0 - 1e-6));
   EXPECT_GE(RelativeGap(result.gamma, bound.gamma_lower_bound), -1e-6);

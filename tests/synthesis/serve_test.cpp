@@ -176,7 +176,7 @@ bool IsFinal(const json& s) {
 double DirectGamma(const json& job) {
   using namespace gyrosyn::synthesis;
   const SynthesisJobOutcome out = RunSynthesisJob(ParseJobJson(job, "reference"));
-  EXPECT_TRUE(out.ok) << out.message;
+  EXPECT_TRUE(out.ok()) << out.status.message();
   return out.table.gamma;
 }
 

@@ -46,13 +46,13 @@ inline GainTable LqDesignTable(const model::LpvPlant& plant, const std::vector<d
   for (double p : speeds) {
     const LqrDesign lqr = DesignLqr(plant, t.options.weights, p);
     const ObserverDesign obs = DesignObserver(plant, t.options.weights, p);
-    if (!lqr.ok) throw std::runtime_error(lqr.message);
-    if (!obs.ok) throw std::runtime_error(obs.message);
+    if (!lqr.ok()) throw std::runtime_error(lqr.status.message());
+    if (!obs.ok()) throw std::runtime_error(obs.status.message());
     t.K.push_back(lqr.K);
     t.L.push_back(obs.L);
   }
   const ConventionalLq lq = DesignConventionalLq(plant, t.options.weights, lq_speed);
-  if (!lq.ok) throw std::runtime_error(lq.message);
+  if (!lq.ok()) throw std::runtime_error(lq.status.message());
   t.lq.p = lq.p;
   t.lq.K = lq.K;
   t.lq.L = lq.L;

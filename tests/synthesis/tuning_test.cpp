@@ -91,7 +91,7 @@ TEST(EvaluateWeightsTest, MatchesTheSerialResponseAndVerificationOfTheSameJob) {
   ASSERT_TRUE(e.ok) << e.message;
 
   const SynthesisJobOutcome out = RunSynthesisJob(job);
-  ASSERT_TRUE(out.ok) << out.message;
+  ASSERT_TRUE(out.ok()) << out.status.message();
   EXPECT_EQ(e.gamma, out.table.gamma);  // same cold solve, same numbers
   const Unbalance unbalance = RotorUnbalance(model::AssembleRotor(out.rotor_spec));
   ASSERT_GT(unbalance.magnitude, 0.0);

@@ -48,7 +48,7 @@ const GainTable& SmallTable() {
     const SynthesisOptions opts = SmallOptions();
     const SynthesisResult result = SynthesiseGainScheduled(plant, opts);
     GainTable t;
-    if (!result.ok) return t;
+    if (!result.ok()) return t;
     const ObserverSchedule obs = DesignObserverSchedule(plant, opts.weights, result.speeds);
     const ConventionalLq lq = DesignConventionalLq(plant, opts.weights);
     t.speeds = result.speeds;
@@ -91,7 +91,7 @@ TEST(VerificationTest, ClosedLoopObeysTheSeparationPrinciple) {
   const double p = 700.0;
   const LqrDesign lqr = DesignLqr(plant, Weights{}, p);
   const ObserverDesign obs = DesignObserver(plant, Weights{}, p);
-  ASSERT_TRUE(lqr.ok && obs.ok);
+  ASSERT_TRUE(lqr.ok() && obs.ok());
   const Eigen::MatrixXd acl = ObserverClosedLoop(plant, p, plant, p, lqr.K, obs.L);
   ASSERT_EQ(acl.rows(), 2 * plant.states());
   const int n = plant.states();
@@ -138,7 +138,7 @@ TEST(VerificationTest, LmisHoldAtTheSynthesisGridPoints) {
   SynthesisOptions opts = SmallOptions();
   opts.lyapunov = LyapunovStructure::kConstant;
   const SynthesisResult constant = SynthesiseGainScheduled(table.plant, opts);
-  ASSERT_TRUE(constant.ok) << constant.message;
+  ASSERT_TRUE(constant.ok()) << constant.status.message();
   const LmiScan dense = ScanLmis(table.plant, opts, constant.solution,
                                  DenseVerificationSpeeds(table.plant.pmax, 3), {});
   EXPECT_TRUE(dense.ok()) << "min eig " << dense.min_eig;
@@ -184,7 +184,7 @@ TEST(VerificationTest, CertifyEndsCertifiedOrAtTheLimitAndSaysWhich) {
   const model::LpvPlant& plant = Reduced();
   const SynthesisOptions opts = SmallOptions();
   const CertifiedSynthesis cert = SynthesiseCertified(plant, opts, 2);
-  ASSERT_TRUE(cert.result.ok) << cert.message;
+  ASSERT_TRUE(cert.result.ok()) << cert.message;
   EXPECT_LE(cert.rounds, 2);
   const LmiScan scan = ScanLmis(plant, cert.options, cert.result.solution,
                                 DenseVerificationSpeeds(plant.pmax, opts.grid_points), {});

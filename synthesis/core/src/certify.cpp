@@ -29,10 +29,10 @@ CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const Synth
   while (true) {
     out.total_seconds += out.result.solver.seconds;
     out.total_iterations += out.result.solver.iterations;
-    if (!out.result.ok) {
+    if (!out.result.ok()) {
       std::ostringstream s;
       s << "synthesis failed after " << out.rounds
-        << " refinement round(s): " << out.result.message;
+        << " refinement round(s): " << out.result.status.message();
       out.message = s.str();
       return out;
     }

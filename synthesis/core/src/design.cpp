@@ -19,8 +19,8 @@ std::string Fmt(const char* format, double x) {
 
 std::string DesignOutcome::Summary() const {
   std::ostringstream out;
-  if (!ok) {
-    out << "  failed: " << message << "\n";
+  if (!ok()) {
+    out << "  failed: " << status.message() << "\n";
     return out.str();
   }
   const auto& s = synthesis.solver;
@@ -104,33 +104,36 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
     total_iterations = out.synthesis.solver.iterations;
   }
   const SynthesisResult& result = out.synthesis;
-  if (result.solver.status == solvers::SdpStatus::kCancelled) {
-    out.cancelled = true;
-    out.message = "cancelled";
+  if (result.status.code() == StatusCode::kCancelled) {
+    out.status = Status::Failure(StatusCode::kCancelled, "cancelled");
     return out;
   }
-  if (!result.ok) {
+  if (!result.ok()) {
     const auto& s = result.solver;
-    out.message = "solver " + s.backend + " status " + solvers::ToString(s.status) +
-                  (s.backend_status.empty() ? "" : " (" + s.backend_status + ")") + ": " +
-                  result.message;
+    out.status =
+        Status::Failure(StatusCode::kSolverFailed,
+                        "solver " + s.backend + " status " + solvers::ToString(s.status) +
+                            (s.backend_status.empty() ? "" : " (" + s.backend_status + ")") + ": " +
+                            result.status.message());
     return out;
   }
 
   const Eigen::MatrixXd bw = DisturbanceInput(out.plant, opts.gamma_mode);
   out.bound = PointwiseLqrBound(out.plant, opts.weights, bw, result.speeds);
-  if (!out.bound.ok) {
-    out.message = "lower bound: " + out.bound.message;
+  if (!out.bound.ok()) {
+    out.status =
+        Status::Failure(out.bound.status.code(), "lower bound: " + out.bound.status.message());
     return out;
   }
   const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds);
-  if (!observers.ok) {
-    out.message = "observer: " + observers.message;
+  if (!observers.ok()) {
+    out.status =
+        Status::Failure(observers.status.code(), "observer: " + observers.status.message());
     return out;
   }
   const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights);
-  if (!lq.ok) {
-    out.message = "conventional LQ: " + lq.message;
+  if (!lq.ok()) {
+    out.status = Status::Failure(lq.status.code(), "conventional LQ: " + lq.status.message());
     return out;
   }
 
@@ -159,7 +162,7 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   if (options.output_grid > 0) {
     std::string why;
     if (!RefineOutputGrid(options.output_grid, &table, &why)) {
-      out.message = "output grid: " + why;
+      out.status = Status::Failure(StatusCode::kNoStabilisingSolution, "output grid: " + why);
       return out;
     }
   }
@@ -170,7 +173,7 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   table.verification.certify = out.certify_message;
   table.lq.full_max_real = out.verification.lq_full_max_real;
   table.lq.full_stable = out.verification.lq_full_stable;
-  out.ok = true;
+  out.status = Status::Ok();
   return out;
 }
 

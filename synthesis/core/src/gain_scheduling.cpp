@@ -255,13 +255,14 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
   }
   std::ostringstream message;
   if (r.status == solvers::SdpStatus::kOptimal && have_x) {
-    result.ok = true;
+    result.status = Status::Ok();
   } else if (r.status == solvers::SdpStatus::kInaccurate && have_x) {
     // Accept a reduced-accuracy solution only if it satisfies the LMIs at the grid points.
     const double lowest = MinBlockEigenvalue(s.problem, r.x);
-    result.ok = lowest >= -1e-9;
+    const bool accepted = lowest >= -1e-9;
+    result.status = accepted ? Status::Ok() : Status::Failure(StatusCode::kSolverFailed, "");
     message << "solver status inaccurate; LMI minimum eigenvalue " << lowest
-            << (result.ok ? " (accepted)" : " (rejected)");
+            << (accepted ? " (accepted)" : " (rejected)");
   } else {
     message << "solver " << r.backend << ": " << solvers::ToString(r.status);
     if (!r.backend_status.empty()) message << " (" << r.backend_status << ")";
@@ -272,7 +273,13 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
     message << (message.tellp() > 0 ? "; " : "")
             << (warm ? "warm-started" : "warm start not strictly feasible, cold start");
   }
-  result.message = message.str();
+  if (r.status == solvers::SdpStatus::kCancelled) {
+    result.status = Status::Failure(StatusCode::kCancelled, message.str());
+  } else if (result.status.ok()) {
+    result.note = message.str();
+  } else {
+    result.status = Status::Failure(StatusCode::kSolverFailed, message.str());
+  }
   return result;
 }
 

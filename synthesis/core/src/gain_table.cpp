@@ -101,8 +101,8 @@ bool RefineOutputGrid(int points, GainTable* table, std::string* message) {
   for (int k = 0; k < points; ++k) {
     const double p = k == points - 1 ? pmax : pmax * k / (points - 1);
     const ObserverDesign obs = DesignObserver(table->plant, table->options.weights, p);
-    if (!obs.ok) {
-      if (message) *message = obs.message;
+    if (!obs.ok()) {
+      if (message) *message = obs.status.message();
       return false;
     }
     speeds.push_back(p);

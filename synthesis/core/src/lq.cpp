@@ -62,14 +62,17 @@ LqrDesign DesignLqr(const model::LpvPlant& plant, const Weights& weights, double
   const Eigen::MatrixXd r = InputWeight(plant, weights);
   const model::CareResult care = model::SolveCare(a, b, q, r);
   if (!care.ok) {
-    out.message = "LQR Riccati equation at " + At(p) + ": " + care.message;
+    out.status = Status::Failure(StatusCode::kNoStabilisingSolution,
+                                 "LQR Riccati equation at " + At(p) + ": " + care.message);
     return out;
   }
   out.P = t.asDiagonal() * care.P * t.asDiagonal();
   out.P = 0.5 * (out.P + out.P.transpose()).eval();
   out.K = care.K * t.asDiagonal();
-  out.ok = out.P.allFinite() && out.K.allFinite();
-  if (!out.ok) out.message = "LQR Riccati solution at " + At(p) + " is not finite";
+  out.status = out.P.allFinite() && out.K.allFinite()
+                   ? Status::Ok()
+                   : Status::Failure(StatusCode::kNoStabilisingSolution,
+                                     "LQR Riccati solution at " + At(p) + " is not finite");
   return out;
 }
 
@@ -89,15 +92,18 @@ ObserverDesign DesignObserver(const model::LpvPlant& plant, const Weights& weigh
   const Eigen::MatrixXd v = sigma2 * Eigen::MatrixXd::Identity(ny, ny);
   const model::CareResult care = model::SolveCare(a.transpose(), c.transpose(), w, v);
   if (!care.ok) {
-    out.message = "filter Riccati equation at " + At(p) + ": " + care.message;
+    out.status = Status::Failure(StatusCode::kNoStabilisingSolution,
+                                 "filter Riccati equation at " + At(p) + ": " + care.message);
     return out;
   }
   out.S = tinv.asDiagonal() * care.P * tinv.asDiagonal();
   out.S = 0.5 * (out.S + out.S.transpose()).eval();
   const Eigen::MatrixXd l_scaled = care.P * c.transpose() / sigma2;
   out.L = tinv.asDiagonal() * l_scaled;
-  out.ok = out.S.allFinite() && out.L.allFinite();
-  if (!out.ok) out.message = "filter Riccati solution at " + At(p) + " is not finite";
+  out.status = out.S.allFinite() && out.L.allFinite()
+                   ? Status::Ok()
+                   : Status::Failure(StatusCode::kNoStabilisingSolution,
+                                     "filter Riccati solution at " + At(p) + " is not finite");
   return out;
 }
 
@@ -109,8 +115,8 @@ LqrLowerBound PointwiseLqrBound(const model::LpvPlant& plant, const Weights& wei
   out.gamma_lower_bound = -1.0;
   for (double p : speeds) {
     const LqrDesign lqr = DesignLqr(plant, weights, p);
-    if (!lqr.ok) {
-      out.message = lqr.message;
+    if (!lqr.ok()) {
+      out.status = lqr.status;
       return out;
     }
     const double value = (Bw.transpose() * lqr.P * Bw).trace();
@@ -120,8 +126,8 @@ LqrLowerBound PointwiseLqrBound(const model::LpvPlant& plant, const Weights& wei
       out.p_at_max = p;
     }
   }
-  out.ok = !speeds.empty();
-  if (!out.ok) out.message = "no speeds given for the lower bound";
+  assert(!speeds.empty() && "PointwiseLqrBound: no speeds");
+  out.status = Status::Ok();
   return out;
 }
 
@@ -134,13 +140,13 @@ ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weig
   ObserverSchedule out;
   for (double p : speeds) {
     ObserverDesign obs = DesignObserver(plant, weights, p);
-    if (!obs.ok) {
-      out.message = obs.message;
+    if (!obs.ok()) {
+      out.status = obs.status;
       return out;
     }
     out.L.push_back(std::move(obs.L));
   }
-  out.ok = true;
+  out.status = Status::Ok();
   return out;
 }
 
@@ -149,18 +155,20 @@ ConventionalLq DesignConventionalLq(const model::LpvPlant& plant, const Weights&
   ConventionalLq out;
   out.p = p;
   const LqrDesign lqr = DesignLqr(plant, weights, p);
-  if (!lqr.ok) {
-    out.message = "conventional LQ: " + lqr.message;
+  if (!lqr.ok()) {
+    out.status = Status::Failure(StatusCode::kNoStabilisingSolution,
+                                 "conventional LQ: " + lqr.status.message());
     return out;
   }
   const ObserverDesign obs = DesignObserver(plant, weights, p);
-  if (!obs.ok) {
-    out.message = "conventional LQ observer: " + obs.message;
+  if (!obs.ok()) {
+    out.status = Status::Failure(StatusCode::kNoStabilisingSolution,
+                                 "conventional LQ observer: " + obs.status.message());
     return out;
   }
   out.K = lqr.K;
   out.L = obs.L;
-  out.ok = true;
+  out.status = Status::Ok();
   return out;
 }
 

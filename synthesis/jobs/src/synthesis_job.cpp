@@ -28,7 +28,7 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOption
     };
   }
   SynthesisJobOutcome out = DesignController(rotor, job.design, run);
-  if (out.ok && !job.rotor.empty()) {
+  if (out.ok() && !job.rotor.empty()) {
     out.table.rotor_path = std::filesystem::absolute(job.rotor).lexically_normal().string();
   }
   return out;

@@ -699,7 +699,7 @@ void JobService::Execute(const std::string& id) {
   std::string failure;
   try {
     outcome = RunSynthesisJob(e->job, run);
-    if (!outcome.ok) failure = outcome.message;
+    if (!outcome.ok()) failure = outcome.status.message();
   } catch (const std::exception& ex) {
     failure = ex.what();
   }
@@ -710,7 +710,7 @@ void JobService::Execute(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     cancelled = e->cancel_requested;
     // Only Shutdown() raises the flag without a client's request.
-    interrupted = !cancelled && outcome.cancelled;
+    interrupted = !cancelled && outcome.cancelled();
   }
   if (!cancelled && !interrupted && failure.empty()) {
     {

@@ -683,8 +683,8 @@ void FillFromOutcome(const SynthesisJobOutcome& out, SweepRow* r) {
     r->solver_status = solvers::ToString(s.status);
     r->iterations = s.iterations;
   }
-  if (!out.ok) {
-    r->message = OneLine(out.message.empty() ? "failed" : out.message);
+  if (!out.ok()) {
+    r->message = OneLine(out.status.message().empty() ? "failed" : out.status.message());
     return;
   }
   r->status = "ok";

@@ -220,11 +220,10 @@ TuningEvaluation EvaluateWeights(const JobSpec& job, const Weights& weights,
   } catch (const std::invalid_argument&) {
     throw;  // bad input is the caller's problem, not an infeasible point
   } catch (const std::exception& ex) {
-    out.ok = false;
-    out.message = ex.what();
+    out.status = Status::Failure(StatusCode::kNumericalError, ex.what());
   }
-  if (!out.ok) {
-    e.message = out.message.empty() ? "synthesis failed" : out.message;
+  if (!out.ok()) {
+    e.message = out.status.message().empty() ? "synthesis failed" : out.status.message();
     e.seconds = Seconds(t0);
     return e;
   }

@@ -13,8 +13,9 @@ int main() {
   settings.synthesis.solver = "fast";
   settings.synthesis.grid_points = 5;
   const synthesis::DesignOutcome out = synthesis::DesignController(rotor, settings);
+  if (!out.ok()) std::cerr << out.status.ToString() << "\n";
   std::cout << "gamma " << out.table.gamma << " verdict " << out.verification.verdict() << "\n";
   const model::RotorSpec heavy = model::LoadRotorSpec(ROTORS_DIR "/mbc500_heavy.toml");
   std::cout << "shipped rotor " << heavy.name << "\n";
-  return out.ok ? 0 : 1;
+  return out.ok() ? 0 : 1;
 }

@@ -60,9 +60,11 @@ struct DesignRunOptions {
 };
 
 struct DesignOutcome {
-  bool ok = false;
-  bool cancelled = false;  ///< ended because options.cancel was raised
-  std::string message;     ///< why it failed (solver status, Riccati failure …)
+  /// kOk; kSolverFailed, kNoStabilisingSolution (lower bound, observer or LQ baseline) or
+  /// kCancelled (options.cancel was raised), with the message saying where.
+  Status status;
+  bool ok() const { return status.ok(); }
+  bool cancelled() const { return status.code() == StatusCode::kCancelled; }
   model::RotorSpec rotor_spec;
   model::LpvPlant plant;      ///< the reduced plant
   model::LpvPlant full;       ///< the full model (verification, simulation)

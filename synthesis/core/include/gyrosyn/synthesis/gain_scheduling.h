@@ -16,6 +16,7 @@
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/solvers/sdp_problem.h"
 #include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/synthesis/status.h"
 
 namespace gyrosyn::synthesis {
 
@@ -91,9 +92,12 @@ struct LyapunovSolution {
 };
 
 struct SynthesisResult {
-  bool ok = false;  ///< solver reached optimal (or inaccurate but certified) status
-  std::string message;
-  double gamma = 0.0;              ///< trace(Z), the guaranteed cost bound
+  /// kOk when the solver reached optimal (or inaccurate but certified at the grid points),
+  /// kCancelled, or kSolverFailed (details in `solver`).
+  Status status;
+  bool ok() const { return status.ok(); }
+  std::string note;    ///< when ok: how it got there (warm start used or not, fallback taken)
+  double gamma = 0.0;  ///< trace(Z), the guaranteed cost bound
   solvers::SdpResult solver;       ///< backend result (status, time, iterations, gap)
   LyapunovSolution solution;       ///< plant coordinates
   std::vector<double> speeds;      ///< grid p_k

@@ -17,6 +17,7 @@
 
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
+#include "gyrosyn/synthesis/status.h"
 
 namespace gyrosyn::synthesis {
 
@@ -28,8 +29,8 @@ Eigen::MatrixXd InputWeight(const model::LpvPlant& plant, const Weights& weights
 Eigen::MatrixXd DisturbanceInput(const model::LpvPlant& plant, GammaMode mode);
 
 struct LqrDesign {
-  bool ok = false;
-  std::string message;
+  Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
+  bool ok() const { return status.ok(); }
   double p = 0.0;     ///< rad/s
   Eigen::MatrixXd P;  ///< (n×n) stabilising Riccati solution
   Eigen::MatrixXd K;  ///< (nu×n), u = K x
@@ -38,8 +39,8 @@ struct LqrDesign {
 LqrDesign DesignLqr(const model::LpvPlant& plant, const Weights& weights, double p);
 
 struct ObserverDesign {
-  bool ok = false;
-  std::string message;
+  Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
+  bool ok() const { return status.ok(); }
   double p = 0.0;     ///< rad/s
   Eigen::MatrixXd S;  ///< (n×n) filter Riccati solution (error covariance)
   Eigen::MatrixXd L;  ///< (n×ny)
@@ -50,8 +51,8 @@ ObserverDesign DesignObserver(const model::LpvPlant& plant, const Weights& weigh
 /// γ_lb = max_k trace(B_wᵀ P_k B_w) over `speeds` (SPEC §5): for frozen speeds no controller
 /// of the LMI family can do better, so γ ≥ γ_lb.
 struct LqrLowerBound {
-  bool ok = false;
-  std::string message;
+  Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
+  bool ok() const { return status.ok(); }
   double gamma_lower_bound = 0.0;
   double p_at_max = 0.0;  ///< speed attaining the maximum, rad/s
   std::vector<double> speeds;
@@ -62,10 +63,10 @@ LqrLowerBound PointwiseLqrBound(const model::LpvPlant& plant, const Weights& wei
 /// (γ − γ_lb) / γ_lb.
 double RelativeGap(double gamma, double gamma_lower_bound);
 
-/// Observer gains L(p_k) at every speed; ok = false at the first failure.
+/// Observer gains L(p_k) at every speed; the status of the first failure.
 struct ObserverSchedule {
-  bool ok = false;
-  std::string message;
+  Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
+  bool ok() const { return status.ok(); }
   std::vector<Eigen::MatrixXd> L;
 };
 ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weights& weights,
@@ -74,8 +75,8 @@ ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weig
 /// The conventional controller of SPEC §6: LQ state feedback + observer at a fixed speed.
 inline constexpr double kConventionalSpeed = 1042.0;  ///< rad/s, the first critical speed
 struct ConventionalLq {
-  bool ok = false;
-  std::string message;
+  Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
+  bool ok() const { return status.ok(); }
   double p = kConventionalSpeed;
   Eigen::MatrixXd K;  ///< (nu×n)
   Eigen::MatrixXd L;  ///< (n×ny)
