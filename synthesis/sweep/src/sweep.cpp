@@ -16,11 +16,13 @@
 #include <stdexcept>
 #include <thread>
 
+#include "csv_text.h"
 #include "gyrosyn/jobs/synthesis_job.h"
+#include "gyrosyn/model/rotor.h"
 #include "gyrosyn/synthesis/lq.h"
 
 namespace gyrosyn::synthesis {
-namespace {
+namespace csv_text {
 
 [[noreturn]] void Fail(const std::string& where, const std::string& rule) {
   throw std::invalid_argument(where + ": " + rule);
@@ -31,29 +33,6 @@ std::string Trim(const std::string& s) {
   if (b == std::string::npos) return "";
   const auto e = s.find_last_not_of(" \t\r");
   return s.substr(b, e - b + 1);
-}
-
-std::vector<std::string> SplitList(const std::string& text, const std::string& where) {
-  std::vector<std::string> items;
-  std::string item;
-  std::istringstream in(text);
-  while (std::getline(in, item, ',')) items.push_back(Trim(item));
-  if (!text.empty() && text.back() == ',') items.emplace_back();
-  if (items.empty()) Fail(where, "must be a non-empty comma-separated list");
-  for (const auto& s : items) {
-    if (s.empty()) Fail(where, "empty item in the comma-separated list '" + text + "'");
-  }
-  return items;
-}
-
-template <typename T>
-void CheckNoDuplicates(const std::vector<T>& values, const std::string& where,
-                       const std::function<std::string(const T&)>& name) {
-  for (size_t i = 0; i < values.size(); ++i) {
-    for (size_t j = 0; j < i; ++j) {
-      if (values[i] == values[j]) Fail(where, "duplicate value " + name(values[i]));
-    }
-  }
 }
 
 bool ParseLong(const std::string& s, long long* value) {
@@ -134,28 +113,7 @@ std::string OneLine(const std::string& s) {
   return out;
 }
 
-const std::vector<std::string> kMethodNames = {"modal", "balanced", "coprime"};
-const std::vector<std::string> kLyapunovNames = {"affine", "constant", "paper"};
-
-std::string OneOf(const std::vector<std::string>& names) {
-  std::string out;
-  for (size_t i = 0; i < names.size(); ++i) {
-    out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + ("'" + names[i] + "'");
-  }
-  return out;
-}
-
-std::string CaseLabel(int order, const std::string& method, int grid, const std::string& lyapunov) {
-  return "r=" + std::to_string(order) + " " + method + " grid " + std::to_string(grid) + " " +
-         lyapunov;
-}
-
 // --- CSV records ---------------------------------------------------------------------------------
-
-struct Record {
-  int line = 0;  ///< 1-based line where the record starts
-  std::vector<std::string> fields;
-};
 
 std::vector<Record> SplitCsv(std::string_view text, const std::string& source) {
   std::vector<Record> records;
@@ -210,6 +168,51 @@ std::vector<Record> SplitCsv(std::string_view text, const std::string& source) {
     if (!blank) records.push_back(std::move(rec));
   }
   return records;
+}
+
+}  // namespace csv_text
+
+using namespace csv_text;
+
+namespace {
+
+std::vector<std::string> SplitList(const std::string& text, const std::string& where) {
+  std::vector<std::string> items;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, ',')) items.push_back(Trim(item));
+  if (!text.empty() && text.back() == ',') items.emplace_back();
+  if (items.empty()) Fail(where, "must be a non-empty comma-separated list");
+  for (const auto& s : items) {
+    if (s.empty()) Fail(where, "empty item in the comma-separated list '" + text + "'");
+  }
+  return items;
+}
+
+template <typename T>
+void CheckNoDuplicates(const std::vector<T>& values, const std::string& where,
+                       const std::function<std::string(const T&)>& name) {
+  for (size_t i = 0; i < values.size(); ++i) {
+    for (size_t j = 0; j < i; ++j) {
+      if (values[i] == values[j]) Fail(where, "duplicate value " + name(values[i]));
+    }
+  }
+}
+
+const std::vector<std::string> kMethodNames = {"modal", "balanced", "coprime"};
+const std::vector<std::string> kLyapunovNames = {"affine", "constant", "paper"};
+
+std::string OneOf(const std::vector<std::string>& names) {
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i) {
+    out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + ("'" + names[i] + "'");
+  }
+  return out;
+}
+
+std::string CaseLabel(int order, const std::string& method, int grid, const std::string& lyapunov) {
+  return "r=" + std::to_string(order) + " " + method + " grid " + std::to_string(grid) + " " +
+         lyapunov;
 }
 
 }  // namespace
@@ -351,36 +354,42 @@ const std::vector<std::string>& SweepCsvColumns() {
   return columns;
 }
 
+namespace csv_text {
+
+std::vector<std::string> RowFields(const SweepRow& r) {
+  return {std::to_string(r.order),
+          Quote(r.method),
+          std::to_string(r.grid),
+          Quote(r.lyapunov),
+          Int(r.states),
+          Quote(r.status),
+          G17(r.gamma),
+          G17(r.gamma_lower_bound),
+          Exact(r.gap_percent),
+          Exact(r.lmi_min_eig),
+          Bool(r.reduced_stable),
+          Bool(r.full_stable),
+          Exact(r.full_max_real),
+          Quote(r.solver),
+          Quote(r.solver_status),
+          Int(r.iterations),
+          Quote(r.gamma_mode),
+          Exact(r.rate),
+          Quote(r.rotor),
+          Fixed3(r.seconds),
+          Quote(OneLine(r.message))};
+}
+
+}  // namespace csv_text
+
 std::string FormatSweepCsv(const std::vector<SweepRow>& rows) {
   std::ostringstream out;
   const auto& columns = SweepCsvColumns();
   for (size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
   out << "\n";
   for (const auto& r : rows) {
-    const std::vector<std::string> fields = {std::to_string(r.case_index),
-                                             std::to_string(r.cases),
-                                             std::to_string(r.order),
-                                             Quote(r.method),
-                                             std::to_string(r.grid),
-                                             Quote(r.lyapunov),
-                                             Int(r.states),
-                                             Quote(r.status),
-                                             G17(r.gamma),
-                                             G17(r.gamma_lower_bound),
-                                             Exact(r.gap_percent),
-                                             Exact(r.lmi_min_eig),
-                                             Bool(r.reduced_stable),
-                                             Bool(r.full_stable),
-                                             Exact(r.full_max_real),
-                                             Quote(r.solver),
-                                             Quote(r.solver_status),
-                                             Int(r.iterations),
-                                             Quote(r.gamma_mode),
-                                             Exact(r.rate),
-                                             Quote(r.rotor),
-                                             Fixed3(r.seconds),
-                                             Quote(OneLine(r.message))};
-    for (size_t i = 0; i < fields.size(); ++i) out << (i ? "," : "") << fields[i];
+    out << r.case_index << "," << r.cases;
+    for (const auto& field : RowFields(r)) out << "," << field;
     out << "\n";
   }
   return out.str();
@@ -512,6 +521,7 @@ std::vector<SweepRow> MergeSweepParts(const std::vector<std::vector<SweepRow>>& 
   const SweepRow* first = nullptr;
   std::string first_source;
   std::map<int, std::pair<const SweepRow*, std::string>> by_case;
+  std::string rotor;
   for (size_t p = 0; p < parts.size(); ++p) {
     for (const SweepRow& r : parts[p]) {
       if (!first) {
@@ -529,7 +539,8 @@ std::vector<SweepRow> MergeSweepParts(const std::vector<std::vector<SweepRow>>& 
       differ("solver", "'" + first->solver + "'", "'" + r.solver + "'");
       differ("gamma_mode", "'" + first->gamma_mode + "'", "'" + r.gamma_mode + "'");
       differ("rate", Exact(first->rate), Exact(r.rate));
-      differ("rotor", "'" + first->rotor + "'", "'" + r.rotor + "'");
+      if (rotor.empty()) rotor = r.rotor;  // failed rows of older CSVs may lack the rotor
+      if (!r.rotor.empty()) differ("rotor", "'" + rotor + "'", "'" + r.rotor + "'");
       auto [it, inserted] = by_case.emplace(r.case_index, std::make_pair(&r, sources[p]));
       if (!inserted) {
         Fail("--merge", "case " + std::to_string(r.case_index) + " (" + r.Label() +
@@ -601,6 +612,96 @@ std::vector<SweepRow> MergeSweepParts(const std::vector<std::vector<SweepRow>>& 
   return merged;
 }
 
+// --- shard folders -------------------------------------------------------------------------------
+
+std::string SweepPartPath(const std::string& dir, int shard) {
+  return dir + "/part-" + std::to_string(shard) + ".csv";
+}
+
+std::string SweepPartStatusPath(const std::string& dir, int shard) {
+  return dir + "/part-" + std::to_string(shard) + ".exit";
+}
+
+int SweepCollection::missing_cases() const {
+  int n = 0;
+  for (const auto& m : missing) n += static_cast<int>(m.cases.size());
+  return n;
+}
+
+SweepCollection CollectSweepParts(const std::vector<SweepCase>& cases, int shard_count,
+                                  const std::string& dir, const JobSpec& base,
+                                  const std::string& rotor_name) {
+  if (shard_count < 1) throw std::logic_error("CollectSweepParts: shard_count ≥ 1");
+  const int total = static_cast<int>(cases.size());
+  std::vector<const SweepRow*> found(cases.size(), nullptr);
+  std::vector<std::vector<SweepRow>> parts(shard_count);
+  std::vector<bool> have_part(shard_count, false);
+  for (int shard = 1; shard <= shard_count; ++shard) {
+    const std::string path = SweepPartPath(dir, shard);
+    if (!std::ifstream(path)) continue;
+    have_part[shard - 1] = true;
+    parts[shard - 1] = ReadSweepCsvFile(path, /*require_all=*/true);
+    const SweepShard in{shard, shard_count};
+    for (const SweepRow& r : parts[shard - 1]) {
+      const std::string where =
+          path + ": case " + std::to_string(r.case_index) + " (" + r.Label() + ")";
+      const std::string not_ours = ": the folder holds a part of another sweep (remove " + dir +
+                                   " or use another --slurm-dir)";
+      if (r.cases != total) {
+        Fail(where, "the part is of a sweep of " + std::to_string(r.cases) +
+                        " cases, this one has " + std::to_string(total) + not_ours);
+      }
+      const SweepCase& c = cases.at(r.case_index);
+      if (r.order != c.order || r.method != model::ToString(c.method) || r.grid != c.grid ||
+          r.lyapunov != ToString(c.lyapunov)) {
+        Fail(where, "this sweep has " + c.Label() + " at that case index" + not_ours);
+      }
+      if (!in.Contains(r.case_index)) {
+        Fail(where, "the case is not in shard " + in.ToString() + not_ours);
+      }
+      auto differ = [&](const std::string& what, const std::string& want, const std::string& got) {
+        if (want != got) {
+          Fail(where, what + " '" + got + "', this sweep has '" + want + "'" + not_ours);
+        }
+      };
+      differ("solver", base.design.synthesis.solver, r.solver);
+      differ("gamma_mode", ToString(base.design.synthesis.gamma_mode), r.gamma_mode);
+      differ("rate", Exact(base.design.synthesis.rate), Exact(r.rate));
+      if (!r.rotor.empty()) differ("rotor", rotor_name, r.rotor);
+      if (found[r.case_index]) Fail(where, "the case appears twice in the part");
+      found[r.case_index] = &r;
+    }
+  }
+
+  SweepCollection out;
+  for (const SweepCase& c : cases) {
+    if (found[c.index]) out.rows.push_back(*found[c.index]);
+  }
+  for (int shard = 1; shard <= shard_count; ++shard) {
+    MissingShard m;
+    m.shard = shard;
+    for (const SweepCase& c : cases) {
+      if (SweepShard{shard, shard_count}.Contains(c.index) && !found[c.index]) m.cases.push_back(c);
+    }
+    if (m.cases.empty()) continue;
+    if (have_part[shard - 1]) {
+      m.reason = "its part " + SweepPartPath(dir, shard) + " lacks these cases";
+    } else {
+      std::ifstream status(SweepPartStatusPath(dir, shard));
+      std::string code;
+      if (status >> code) {
+        m.reason = "no part file: the task exited with code " + code + " without writing it";
+      } else {
+        m.reason =
+            "no part file: the task was cancelled, killed (time or memory limit, node failure) "
+            "or has not run";
+      }
+    }
+    out.missing.push_back(std::move(m));
+  }
+  return out;
+}
+
 // --- baseline ------------------------------------------------------------------------------------
 
 BaselineComparison CompareSweepWithBaseline(const std::vector<SweepRow>& current,
@@ -658,16 +759,14 @@ BaselineComparison CompareSweepWithBaseline(const std::vector<SweepRow>& current
 
 // --- running -------------------------------------------------------------------------------------
 
-namespace {
+namespace csv_text {
 
-SweepRow RowFor(const SweepCase& c, int total_cases, const JobSpec& job) {
+SweepRow RowForJob(const JobSpec& job) {
   SweepRow r;
-  r.case_index = c.index;
-  r.cases = total_cases;
-  r.order = c.order;
-  r.method = model::ToString(c.method);
-  r.grid = c.grid;
-  r.lyapunov = ToString(c.lyapunov);
+  r.order = job.design.reduction.modes_per_plane;
+  r.method = model::ToString(job.design.reduction.method);
+  r.grid = job.design.synthesis.grid_points;
+  r.lyapunov = ToString(job.design.synthesis.lyapunov);
   r.status = "failed";
   r.solver = job.design.synthesis.solver;
   r.gamma_mode = ToString(job.design.synthesis.gamma_mode);
@@ -701,7 +800,7 @@ void FillFromOutcome(const SynthesisJobOutcome& out, SweepRow* r) {
   }
 }
 
-}  // namespace
+}  // namespace csv_text
 
 std::vector<SweepRow> RunSweep(const JobSpec& base, const std::vector<SweepCase>& cases,
                                int total_cases, const SweepOptions& options) {
@@ -713,12 +812,22 @@ std::vector<SweepRow> RunSweep(const JobSpec& base, const std::vector<SweepCase>
   std::mutex done_mutex;
   int finished = 0;
   const int total = static_cast<int>(cases.size());
+  // The rotor column of a case that failed before its rotor was loaded (e.g. 'paper' on a
+  // balanced plant), so that every row of one sweep names the same rotor.
+  std::string rotor_name;
+  try {
+    rotor_name = model::LoadRotorSpecOrDefault(base.rotor).name;
+  } catch (const std::exception&) {
+    // A rotor that cannot be loaded fails every case with its own message.
+  }
 
   auto worker = [&]() {
     for (size_t k = next++; k < cases.size(); k = next++) {
       const SweepCase& c = cases[k];
       const JobSpec job = c.ApplyTo(base);
-      SweepRow row = RowFor(c, total_cases, job);
+      SweepRow row = RowForJob(job);
+      row.case_index = c.index;
+      row.cases = total_cases;
       const auto start = std::chrono::steady_clock::now();
       if (options.cancel && options.cancel->load()) {
         row.message = "cancelled";
@@ -735,6 +844,7 @@ std::vector<SweepRow> RunSweep(const JobSpec& base, const std::vector<SweepCase>
         }
       }
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (row.rotor.empty()) row.rotor = rotor_name;
       rows[k] = std::move(row);
       std::lock_guard<std::mutex> lock(done_mutex);
       ++finished;

@@ -134,6 +134,39 @@ std::vector<SweepRow> ReadSweepCsvFile(const std::string& path, bool require_all
 std::vector<SweepRow> MergeSweepParts(const std::vector<std::vector<SweepRow>>& parts,
                                       const std::vector<std::string>& sources);
 
+// --- shard folders (Slurm arrays, docs/sweeps.md) -----------------------------------------------
+// Shard i of k writes DIR/part-i.csv (the CSV of `--shard i/k`) and, when its task ends, its exit
+// code to DIR/part-i.exit. Collecting the folder tolerates shards that left nothing (a cancelled
+// or killed task) and names their cases, where MergeSweepParts refuses an incomplete merge.
+
+/// DIR/part-I.csv and DIR/part-I.exit of shard I (1-based).
+std::string SweepPartPath(const std::string& dir, int shard);
+std::string SweepPartStatusPath(const std::string& dir, int shard);
+
+/// A shard whose cases are (partly) missing from the folder.
+struct MissingShard {
+  int shard = 0;                 ///< 1-based
+  std::string reason;            ///< e.g. "no part file: the task was cancelled, killed …"
+  std::vector<SweepCase> cases;  ///< its cases that no part holds, in case order
+};
+
+struct SweepCollection {
+  std::vector<SweepRow> rows;         ///< the rows found, in case order
+  std::vector<MissingShard> missing;  ///< by shard
+  int missing_cases() const;
+};
+
+/// Reads the parts of the sweep `cases` (the whole sweep, in case order) run as `shard_count`
+/// shards of `base` into `dir`. A missing part makes its shard's cases missing (the reason names
+/// the task's exit code when it wrote one). A part that exists must belong to this sweep: every
+/// column of SweepCsvColumns(), every row in that part's shard with the case index, order,
+/// method, grid and structure of the case order, the total case count, and the solver, γ mode and
+/// rate of `base` and rotor `rotor_name` (a failed row may leave the rotor empty); otherwise it
+/// throws std::invalid_argument naming the file (a folder reused for another sweep).
+SweepCollection CollectSweepParts(const std::vector<SweepCase>& cases, int shard_count,
+                                  const std::string& dir, const JobSpec& base,
+                                  const std::string& rotor_name);
+
 /// Comparison of a sweep with a stored baseline, rows matched by Key().
 struct BaselineComparison {
   int compared = 0;                  ///< rows present on both sides
