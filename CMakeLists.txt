@@ -12,6 +12,7 @@ project(gyrosyn VERSION 0.2.0 LANGUAGES C CXX Fortran)
 #   synthesis/sweep/       gyrosyn::sweep       reduction-order / grid / structure sweeps
 #   synthesis/tuning/      gyrosyn::tuning      NLopt weight tuning
 #   synthesis/service/     gyrosyn::service     the job service (and its HTTP layer)
+#   synthesis/cluster/     gyrosyn::cluster     Slurm batch scripts and sbatch (nothing of rotors)
 #   synthesis/cli/         gyrosyn              the command line
 
 set(CMAKE_CXX_STANDARD 17)
@@ -147,13 +148,14 @@ gyrosyn_forbid(gyrosyn_synthesis PkgConfig::NLOPT PkgConfig::MATIO PkgConfig::HT
 gyrosyn_forbid(gyrosyn_simulation PkgConfig::NLOPT PkgConfig::MATIO PkgConfig::HTTPLIB
                nlohmann_json::nlohmann_json)
 gyrosyn_forbid(gyrosyn_service PkgConfig::HTTPLIB PkgConfig::NLOPT)
+gyrosyn_forbid(gyrosyn_cluster gyrosyn_model gyrosyn_solvers gyrosyn_synthesis gyrosyn_jobs)
 
 # --- the installed package: find_package(gyrosyn) -----------------------------------------------
 install(EXPORT gyrosynTargets NAMESPACE gyrosyn:: DESTINATION ${GYROSYN_INSTALL_CMAKEDIR})
 set(_gyrosyn_config [=[
 # gyrosyn %VERSION%: libraries gyrosyn::model, gyrosyn::solvers, gyrosyn::synthesis,
 # gyrosyn::simulation, gyrosyn::formats, gyrosyn::jobs, gyrosyn::sweep, gyrosyn::tuning,
-# gyrosyn::service; the shipped rotor files in GYROSYN_ROTORS_DIR.
+# gyrosyn::service, gyrosyn::cluster; the shipped rotor files in GYROSYN_ROTORS_DIR.
 @PACKAGE_INIT@
 # Before the dependencies: their configs redefine PACKAGE_PREFIX_DIR.
 set_and_check(GYROSYN_ROTORS_DIR "@PACKAGE_GYROSYN_ROTORS_INSTALL_DIR@")

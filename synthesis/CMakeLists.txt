@@ -7,7 +7,8 @@
 #   sweep       gyrosyn::sweep       + jobs, threads
 #   tuning      gyrosyn::tuning      + jobs, simulation, NLopt, threads
 #   service     gyrosyn::service     + jobs, threads (no HTTP); service_http: + cpp-httplib
+#   cluster     gyrosyn::cluster     Slurm scripts and sbatch; the C++ library only
 #   cli         the `gyrosyn` executable: CLI11 and printing
-foreach(part core simulation formats jobs sweep tuning service cli)
+foreach(part core simulation formats jobs sweep tuning service cluster cli)
   add_subdirectory(${part})
 endforeach()
