@@ -7,7 +7,8 @@ set(GYROSYN_SDPLIB_DIR ${PROJECT_SOURCE_DIR}/tests/data/sdplib)  # SDPLIB proble
 # the CLI tests run the built executable.
 set(GYROSYN_TEST_LIBS_model gyrosyn::model nlohmann_json::nlohmann_json PkgConfig::MATIO)
 set(GYROSYN_TEST_LIBS_solvers gyrosyn::solvers gyrosyn::formats)
-set(GYROSYN_TEST_LIBS_synthesis gyrosyn::service gyrosyn::tuning gyrosyn::sweep gyrosyn::jobs)
+set(GYROSYN_TEST_LIBS_synthesis gyrosyn::service gyrosyn::tuning gyrosyn::sweep gyrosyn::cluster
+                                gyrosyn::jobs)
 # Tests whose concurrency would expose a multi-threaded OpenBLAS called from several threads.
 set(GYROSYN_TESTS_WITH_DEFAULT_BLAS_THREADS job_service_test sweep_cli_test)
 foreach(module model solvers synthesis)
