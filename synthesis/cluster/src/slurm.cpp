@@ -208,6 +208,9 @@ std::string SubmitSbatch(const std::string& script, const std::vector<std::strin
       }
     }
   }
+  for (const pollfd& f : fds) {
+    if (f.fd >= 0) ::close(f.fd);
+  }
   int exec_errno = 0;
   const bool exec_failed =
       ::read(exec_pipe[0], &exec_errno, sizeof exec_errno) == sizeof exec_errno;
