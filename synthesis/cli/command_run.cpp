@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "gyrosyn/formats/json_input.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/jobs/job.h"
 #include "gyrosyn/model/rotor.h"
@@ -81,10 +82,8 @@ int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path
 }
 
 json ReadJson(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return json();
   try {
-    return json::parse(in);
+    return synthesis::ReadJsonInputFile(path.string(), "step output");
   } catch (const std::exception&) {
     return json();
   }

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gyrosyn/formats/json_input.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/formats/plant_files.h"
 #include "gyrosyn/model/reduction.h"
@@ -220,19 +221,13 @@ GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source) 
 }
 
 GainTable ReadGainTable(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw std::invalid_argument(path + ": cannot read gain table: no such file");
+  GainTable t = GainTableFromJson(ReadJsonInputFile(path, "gain table"), path);
+  // A relative rotor path names a file next to gains.json (as the job service writes it).
+  namespace fs = std::filesystem;
+  if (!t.rotor_path.empty() && fs::path(t.rotor_path).is_relative()) {
+    t.rotor_path = (fs::path(path).parent_path() / t.rotor_path).lexically_normal().string();
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot read gain table: permission denied");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  }
-  return GainTableFromJson(j, path);
+  return t;
 }
 
 std::string GainTableCHeader(const GainTable& t) {

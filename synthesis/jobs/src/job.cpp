@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <sstream>
@@ -15,6 +14,7 @@
 
 #include <toml++/toml.h>
 
+#include "gyrosyn/formats/json_input.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/synthesis/number_text.h"
 
@@ -25,6 +25,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr int kMaxResponsePoints = 100001;
+/// A job file is a few hundred bytes; anything near this is not one.
+constexpr std::size_t kMaxJobFileBytes = std::size_t{16} << 20;
 
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
@@ -405,21 +407,6 @@ JobSpec ParseDocument(const Document& doc, const std::string& base_dir) {
   return job;
 }
 
-std::string ReadFile(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec))
-    throw std::invalid_argument(path + ": cannot read job file: no such file");
-  if (fs::is_directory(path, ec)) {
-    throw std::invalid_argument(path + ": cannot read job file: is a directory");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot read job file: permission denied");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw std::invalid_argument(path + ": cannot read job file: read error");
-  return s.str();
-}
-
 std::string ParentDir(const std::string& path) {
   const fs::path parent = fs::path(path).parent_path();
   return parent.empty() ? std::string(".") : parent.string();
@@ -676,18 +663,10 @@ JobSpec ParseJobJson(const nlohmann::json& job, const std::string& source,
 }
 
 JobSpec LoadJobFile(const std::string& path) {
-  const std::string text = ReadFile(path);
+  const std::string text = ReadInputFile(path, "job file", kMaxJobFileBytes);
   const std::string base = ParentDir(path);
   const bool is_json = path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
-  if (is_json) {
-    json j;
-    try {
-      j = json::parse(text);
-    } catch (const json::exception& e) {
-      throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-    }
-    return ParseJobJson(j, path, base);
-  }
+  if (is_json) return ParseJobJson(ParseJsonInput(text, path), path, base);
   return ParseJobToml(text, path, base);
 }
 

@@ -24,7 +24,9 @@ namespace gyrosyn::synthesis {
 nlohmann::json GainTableToJson(const GainTable& table);
 /// Validates keys, types and shapes; throws std::invalid_argument "SOURCE: key 'K': …".
 GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source);
-/// Reads DIR/gains.json (throws std::invalid_argument naming the file when unreadable/corrupt).
+/// Reads DIR/gains.json (throws std::invalid_argument naming the file when unreadable/corrupt;
+/// the JSON rules of gyrosyn/formats/json_input.h apply). A relative rotor.path is resolved
+/// against the folder of the file.
 GainTable ReadGainTable(const std::string& path);
 
 /// The C header text of gains.h.
