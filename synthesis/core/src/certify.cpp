@@ -37,6 +37,11 @@ CertifiedSynthesis SynthesiseCertified(const model::LpvPlant& plant, const Synth
       return out;
     }
     out.scan = ScanLmis(plant, out.options, out.result.solution, dense, vopts);
+    if (out.scan.cancelled) {
+      out.cancelled = true;
+      out.message = "cancelled";
+      return out;
+    }
     if (out.scan.ok()) {
       out.certified = true;
       std::ostringstream s;

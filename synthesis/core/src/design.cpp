@@ -55,7 +55,17 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   auto log = [&](const std::string& line) {
     if (options.log) options.log(line);
   };
+  // Polled between the stages and, through VerificationOptions, once per verification speed.
+  auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
+  VerificationOptions vopts;
+  vopts.cancel = options.cancel;
   DesignOutcome out;
+  auto stop = [&out] {
+    out.ok = false;
+    out.cancelled = true;
+    out.message = "cancelled";
+    return out;
+  };
 
   // --- input (std::invalid_argument propagates) ---
   const std::vector<FieldError> errors = settings.Check();
@@ -68,7 +78,9 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
                                 "] (1 ≤ r ≤ 2n for this rotor), got " + std::to_string(r));
   }
   const SynthesisOptions& opts = settings.synthesis;
+  if (cancelled()) return stop();
   out.plant = model::ReduceRotor(rotor, settings.reduction.method, r);
+  if (cancelled()) return stop();
   out.full = model::FullModel(rotor);
   log("rotor " + out.rotor_spec.name + " (" + out.rotor_spec.source + "), " + out.plant.method +
       " r = " + std::to_string(out.plant.modes_per_plane) + " (" +
@@ -87,8 +99,9 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   int total_iterations = 0;
   int solves = 1;
   if (settings.certify) {
-    CertifiedSynthesis cert =
-        SynthesiseCertified(out.plant, solve_opts, options.certify_rounds, {}, options.warm_start);
+    CertifiedSynthesis cert = SynthesiseCertified(out.plant, solve_opts, options.certify_rounds,
+                                                  vopts, options.warm_start);
+    if (cert.cancelled) return stop();
     out.synthesis = std::move(cert.result);
     used = cert.options;
     used.progress = nullptr;
@@ -104,11 +117,7 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
     total_iterations = out.synthesis.solver.iterations;
   }
   const SynthesisResult& result = out.synthesis;
-  if (result.solver.status == solvers::SdpStatus::kCancelled) {
-    out.cancelled = true;
-    out.message = "cancelled";
-    return out;
-  }
+  if (result.solver.status == solvers::SdpStatus::kCancelled || cancelled()) return stop();
   if (!result.ok) {
     const auto& s = result.solver;
     out.message = "solver " + s.backend + " status " + solvers::ToString(s.status) +
@@ -123,11 +132,13 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
     out.message = "lower bound: " + out.bound.message;
     return out;
   }
+  if (cancelled()) return stop();
   const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds);
   if (!observers.ok) {
     out.message = "observer: " + observers.message;
     return out;
   }
+  if (cancelled()) return stop();
   const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights);
   if (!lq.ok) {
     out.message = "conventional LQ: " + lq.message;
@@ -165,7 +176,14 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   }
 
   // --- verification (always) ---
-  out.verification = VerifyGainTable(table, &out.full);
+  if (cancelled()) return stop();
+  log("verifying on " +
+      std::to_string(
+          DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points, vopts.density)
+              .size()) +
+      " speeds");
+  out.verification = VerifyGainTable(table, &out.full, vopts);
+  if (out.verification.cancelled) return stop();
   table.verification = out.verification.Summary();
   table.verification.certify = out.certify_message;
   table.lq.full_max_real = out.verification.lq_full_max_real;

@@ -60,6 +60,10 @@ LmiScan ScanLmis(const model::LpvPlant& plant, const SynthesisOptions& opts,
   scan.min_eig = std::numeric_limits<double>::infinity();
   std::vector<bool> violated(speeds.size(), false);
   for (size_t k = 0; k < speeds.size(); ++k) {
+    if (vopts.cancel != nullptr && vopts.cancel->load()) {
+      scan.cancelled = true;
+      return scan;
+    }
     const double p = speeds[k];
     const LmiCheck check = CheckLmis(plant, opts, solution, p);
     const double threshold = -vopts.lmi_tolerance;
@@ -101,6 +105,10 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
 
   // (1) LMIs between the grid points.
   const LmiScan scan = ScanLmis(plant, table.options, table.solution, speeds, vopts);
+  if (scan.cancelled) {
+    rep.cancelled = true;
+    return rep;
+  }
   rep.lmi_min_eig = scan.min_eig;
   rep.lmi_ok = scan.ok();
   rep.lmi_violation_speeds = scan.violation_speeds;
@@ -116,6 +124,10 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
   rep.lq_full_max_real = rep.lq_checked ? -std::numeric_limits<double>::infinity() : 0.0;
 
   for (size_t k = 0; k < speeds.size(); ++k) {
+    if (vopts.cancel != nullptr && vopts.cancel->load()) {
+      rep.cancelled = true;
+      return rep;
+    }
     const double p = speeds[k];
     SpeedVerification pt;
     pt.p = p;

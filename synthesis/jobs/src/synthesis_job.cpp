@@ -11,7 +11,16 @@
 namespace gyrosyn::synthesis {
 
 SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOptions& options) {
-  const model::RotorModel rotor = model::AssembleRotor(model::LoadRotorSpecOrDefault(job.rotor));
+  SynthesisJobOutcome out = RunSynthesisJob(job, model::LoadRotorSpecOrDefault(job.rotor), options);
+  if (out.ok && !job.rotor.empty()) {
+    out.table.rotor_path = std::filesystem::absolute(job.rotor).lexically_normal().string();
+  }
+  return out;
+}
+
+SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& spec,
+                                    const SynthesisJobOptions& options) {
+  const model::RotorModel rotor = model::AssembleRotor(spec);
   // r against the rotor here, where the key's origin (file and line) is known.
   CheckModesPerPlane(job.design.reduction.modes_per_plane, rotor.dofs_per_plane,
                      job.Origin("reduction.modes_per_plane"));
@@ -27,11 +36,7 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOption
       }
     };
   }
-  SynthesisJobOutcome out = DesignController(rotor, job.design, run);
-  if (out.ok && !job.rotor.empty()) {
-    out.table.rotor_path = std::filesystem::absolute(job.rotor).lexically_normal().string();
-  }
-  return out;
+  return DesignController(rotor, job.design, run);
 }
 
 std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outcome,

@@ -12,6 +12,7 @@
 // controller is LTI (p̂ = lq.p, fixed K and L).
 #pragma once
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct VerificationOptions {
   /// An LMI counts as violated where its minimum eigenvalue (CheckLmis, evaluated in the
   /// synthesis' well-conditioned scaled coordinates) is below −lmi_tolerance.
   double lmi_tolerance = 1e-8;
+  /// Polled once per speed when set; when raised the scan / verification stops early and says
+  /// `cancelled` (its numbers are then incomplete and must not be used).
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 /// (grid_points − 1)·density + 1 equally spaced speeds in [0, pmax] (ends exact).
@@ -46,7 +50,8 @@ struct LmiScan {
   std::vector<double> violation_speeds;  ///< speeds with min eig below the threshold
   /// Local minima of the violating stretches: one representative speed per stretch.
   std::vector<double> violation_minima;
-  bool ok() const { return violation_speeds.empty(); }
+  bool cancelled = false;  ///< stopped by VerificationOptions::cancel; incomplete
+  bool ok() const { return !cancelled && violation_speeds.empty(); }
 };
 LmiScan ScanLmis(const model::LpvPlant& plant, const SynthesisOptions& opts,
                  const LyapunovSolution& solution, const std::vector<double>& speeds,
@@ -76,11 +81,14 @@ struct VerificationReport {
   std::vector<double> reduced_unstable_speeds;
   std::vector<double> full_unstable_speeds;
   std::vector<double> lq_unstable_speeds;
+  bool cancelled = false;  ///< stopped by VerificationOptions::cancel; incomplete, not passed
 
   /// Everything passed that was checked (LMIs, reduced and full closed loop).
-  bool passed() const { return lmi_ok && reduced_stable && (!full_checked || full_stable); }
+  bool passed() const {
+    return !cancelled && lmi_ok && reduced_stable && (!full_checked || full_stable);
+  }
   /// Every closed loop checked is stable (the LMIs may still fail between grid points).
-  bool stable() const { return reduced_stable && (!full_checked || full_stable); }
+  bool stable() const { return !cancelled && reduced_stable && (!full_checked || full_stable); }
   /// "passed" (everything holds), "not_certified" (closed loops stable, but the gridded LMIs
   /// fail between grid points, so γ is guaranteed only for the synthesis grid; --certify
   /// refines the grid), "failed" (a closed loop is unstable).
@@ -104,6 +112,7 @@ struct CertifiedSynthesis {
   LmiScan scan;              ///< dense check of the last solution
   int rounds = 0;            ///< re-solves made (0 = the first solve passed)
   bool certified = false;    ///< dense check passed
+  bool cancelled = false;    ///< vopts.cancel (or the solver's cancel flag) stopped it
   std::vector<double> added_speeds;
   double total_seconds = 0.0;  ///< solver time summed over all solves
   int total_iterations = 0;    ///< solver iterations summed over all solves

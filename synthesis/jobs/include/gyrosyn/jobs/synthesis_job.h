@@ -23,6 +23,11 @@ using SynthesisJobOutcome = DesignOutcome;
 /// Runs the job. Never writes files except `export_sdpa` (see WriteSynthesisJobFiles). The
 /// table's rotor_path is the job's rotor file, absolute (empty for the compiled-in rotor).
 SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOptions& options = {});
+/// The same on an already parsed rotor (job.rotor is ignored; the table's rotor_path is left
+/// empty for the caller to fill in), e.g. for the job service, which names its rotor copies
+/// relative to the job's folder.
+SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& rotor,
+                                    const SynthesisJobOptions& options);
 
 /// The result files of a successful job in `dir`: gains.{json,mat,csv,h} (atomically; throws
 /// std::runtime_error on I/O errors) and verification.png (a plot: when gnuplot fails the reason
