@@ -6,7 +6,7 @@
 #   jobs        gyrosyn::jobs        + toml++ (job files), formats, simulation
 #   sweep       gyrosyn::sweep       + jobs, threads
 #   tuning      gyrosyn::tuning      + jobs, simulation, NLopt, threads
-#   service     gyrosyn::service     + jobs, threads (no HTTP); service_http: + cpp-httplib
+#   service     gyrosyn::service     + jobs, threads (no HTTP); service_http: + sockets (own HTTP)
 #   cli         the `gyrosyn` executable: CLI11 and printing
 foreach(part core simulation formats jobs sweep tuning service cli)
   add_subdirectory(${part})

@@ -32,9 +32,11 @@ foreach(module model solvers synthesis)
   endforeach()
 endforeach()
 # The service tests speak HTTP to `gyrosyn serve` with cpp-httplib's client.
-if(TARGET serve_test)
-  target_link_libraries(serve_test PRIVATE PkgConfig::HTTPLIB)
-endif()
+foreach(http_test serve_test hostile_service_test)
+  if(TARGET ${http_test})
+    target_link_libraries(${http_test} PRIVATE PkgConfig::HTTPLIB)
+  endif()
+endforeach()
 # Install into a temporary prefix and build a consumer project against the package.
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}

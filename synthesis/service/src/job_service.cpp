@@ -7,10 +7,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
+#include <limits>
 #include <random>
 #include <regex>
 #include <sstream>
@@ -19,6 +21,8 @@
 
 #include <toml++/toml.h>
 
+#include "gyrosyn/formats/json_input.h"
+#include "gyrosyn/formats/markdown.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/jobs/synthesis_job.h"
 #include "gyrosyn/model/rotor.h"
@@ -49,21 +53,29 @@ std::string IsoTime(double unix_seconds) {
   return buf;
 }
 
-std::string ReadTextFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+/// Rotor files (inline, from --rotors-dir, the copies in the job folders) at most this large.
+constexpr std::size_t kMaxRotorFileBytes = std::size_t{16} << 20;
+/// The name a job's rotor copy runs under (relative to the job's folder, where gains.json is).
+constexpr const char* kRotorCopy = "rotor.toml";
+
+/// Quotes user text for a message: at most 80 bytes, control characters escaped.
+std::string Quoted(const std::string& text) {
+  std::string out = "\"";
+  for (std::size_t i = 0; i < text.size() && i < 80; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + (text.size() > 80 ? "…\"" : "\"");
 }
 
-json ReadJsonFile(const std::string& path) {
-  try {
-    return json::parse(ReadTextFile(path));
-  } catch (const json::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
-  }
-}
+/// The service's own JSON files (job.json, state.json), under the rules of every JSON input.
+json ReadJsonFile(const std::string& path) { return ReadJsonInputFile(path, "service file"); }
 
 /// The rotor a remote job runs on: empty toml = the compiled-in MBC500 stand-in.
 struct ResolvedRotor {
@@ -89,12 +101,13 @@ ResolvedRotor ResolveRemoteRotor(const std::optional<std::string>& raw, const st
     return r;
   }
   static const std::regex kFileName("[A-Za-z0-9_-][A-Za-z0-9_.-]*\\.toml");
-  if (!std::regex_match(*raw, kFileName) || raw->find("..") != std::string::npos) {
+  if (raw->size() > 255 || !std::regex_match(*raw, kFileName) ||
+      raw->find("..") != std::string::npos) {
     throw std::invalid_argument(
         where +
         ": must be \"mbc500\", \"mbc500_heavy\", a rotor file name NAME.toml (letters, digits, "
-        "'_', '-', '.'; no paths) or the rotor's TOML text, got \"" +
-        *raw + "\"");
+        "'_', '-', '.'; no paths) or the rotor's TOML text, got " +
+        Quoted(*raw));
   }
   if (rotors_dir.empty()) {
     throw std::invalid_argument(where +
@@ -108,45 +121,82 @@ ResolvedRotor ResolveRemoteRotor(const std::optional<std::string>& raw, const st
     throw std::invalid_argument(where + ": no rotor file \"" + *raw + "\" on this server");
   }
   r.source = *raw;
-  r.toml = ReadTextFile(path.string());
+  try {
+    r.toml = ReadInputFile(path.string(), "rotor file", kMaxRotorFileBytes);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(where + ": rotor file \"" + *raw + "\" cannot be read");
+  }
   return r;
 }
 
-/// The raw `rotor` string of a request body (already type-checked by the job parser).
-std::optional<std::string> RawRotor(const std::string& body, JobFormat format, const json* doc) {
-  if (format == JobFormat::kJson) {
-    if (doc->is_object() && doc->contains("rotor") && (*doc)["rotor"].is_string()) {
-      return (*doc)["rotor"].get<std::string>();
-    }
-    return std::nullopt;
-  }
-  const toml::table table = toml::parse(body);
-  if (auto value = table["rotor"].value<std::string>()) return *value;
-  return std::nullopt;
+/// FE nodes of a rotor: its lumped elements, then each shaft segment's elements (the first
+/// segment adds its start node when there are no lumped elements). 64-bit: no overflow.
+std::int64_t RotorNodes(const model::RotorSpec& spec) {
+  std::int64_t n = static_cast<std::int64_t>(spec.elements.size());
+  if (n == 0 && !spec.shaft_segments.empty()) n = 1;
+  for (const model::ShaftSegmentSpec& s : spec.shaft_segments) n += s.elements;
+  return n;
 }
 
-/// Every check RunSynthesisJob would otherwise fail on later (std::invalid_argument now).
-void ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor, const std::string& source) {
-  const model::RotorSpec spec =
-      rotor.toml.empty()
-          ? model::DefaultRotorSpec()
-          : model::ParseRotorSpec(rotor.toml, source + ": rotor \"" + rotor.source + "\"");
+std::string Count(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+/// Every check RunSynthesisJob would otherwise fail on later, and the service's resource
+/// limits (std::invalid_argument now). The cheap limits come before the rotor is assembled.
+void ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor, const std::string& source,
+                      const JobLimits& limits) {
+  job.Validate();
+  const std::string rotor_where = source + ": rotor \"" + rotor.source + "\"";
+  const int grid = job.design.synthesis.grid_points;
+  if (grid > limits.max_grid_points) {
+    throw std::invalid_argument(job.Origin("synthesis.grid_points") + ": " + std::to_string(grid) +
+                                " grid points exceed this server's limit of " +
+                                std::to_string(limits.max_grid_points) +
+                                " (gyrosyn serve --max-grid)");
+  }
+  const model::RotorSpec spec = rotor.toml.empty() ? model::DefaultRotorSpec()
+                                                   : model::ParseRotorSpec(rotor.toml, rotor_where);
+  const std::int64_t nodes = RotorNodes(spec);
+  if (nodes > limits.max_rotor_nodes) {
+    throw std::invalid_argument(
+        rotor_where + ": " + std::to_string(nodes) + " FE nodes exceed this server's limit of " +
+        std::to_string(limits.max_rotor_nodes) + " (gyrosyn serve --max-rotor-nodes)");
+  }
   const model::RotorModel model = model::AssembleRotor(spec);
   CheckModesPerPlane(job.design.reduction.modes_per_plane, model.dofs_per_plane,
                      job.Origin("reduction.modes_per_plane"));
-  job.Validate();
+  // The eigenvalue checks of the verification: one (8n + 4r)-order closed loop per dense speed.
+  const double dense = static_cast<double>(grid - 1) * VerificationOptions{}.density + 1.0;
+  const double order = 4.0 * model.dofs_per_plane + 4.0 * job.design.reduction.modes_per_plane;
+  const double work = dense * order * order * order;
+  if (work > limits.max_verification_work) {
+    throw std::invalid_argument(
+        source + ": the verification of this job (" + Count(dense) +
+        " dense speeds × closed-loop order " + Count(order) + ", work " + Count(work) +
+        ") exceeds this server's limit of " + Count(limits.max_verification_work) +
+        " (gyrosyn serve --max-verification-work); use fewer grid points or a coarser rotor");
+  }
 }
 
+/// report.md. Text from the job (the rotor's name, what the request named) is escaped; paths
+/// are relative to the job's folder.
 std::string ReportMarkdown(const std::string& id, const JobSpec& job,
-                           const SynthesisJobOutcome& outcome, double seconds) {
+                           const std::string& rotor_source, const SynthesisJobOutcome& outcome,
+                           double seconds) {
   std::ostringstream out;
   out << "# gyrosyn job " << id << "\n\n"
-      << "Rotor: " << outcome.rotor_spec.name << ". Run time " << seconds << " s.\n\n"
-      << "## Job\n\n```json\n"
-      << job.ToJson().dump(2) << "\n```\n\n"
-      << "## Result\n\n```\n"
-      << outcome.Summary() << "```\n\n"
-      << "Artefacts: gains.json (SPEC §8), gains.mat, gains.csv, gains.h, verification.png.\n\n"
+      << "Rotor: " << MarkdownText(outcome.rotor_spec.name) << " (" << MarkdownText(rotor_source)
+      << (rotor_source == "mbc500" ? ", compiled in" : ", copy in rotor.toml") << "). Run time "
+      << seconds << " s.\n\n"
+      << "## Job\n\n"
+      << MarkdownCodeBlock(job.ToJson().dump(2, ' ', false, json::error_handler_t::replace), "json")
+      << "\n## Result\n\n"
+      << MarkdownCodeBlock(outcome.Summary()) << "\n"
+      << "Artefacts: gains.json (docs/formats.md), gains.mat, gains.csv, gains.h, "
+         "verification.png.\n\n"
       << "![verification](verification.png)\n";
   return out.str();
 }
@@ -254,6 +304,22 @@ json ServiceHealth::ToJson() const {
               {"uptime_seconds", uptime_seconds}};
 }
 
+bool JobLimits::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (max_rotor_nodes < 1) return fail("--max-rotor-nodes: must be ≥ 1");
+  if (max_grid_points < 2) return fail("--max-grid: must be ≥ 2");
+  if (!(max_verification_work > 0.0) || !std::isfinite(max_verification_work)) {
+    return fail("--max-verification-work: must be a finite number > 0");
+  }
+  if (!(max_job_seconds >= 0.0) || !std::isfinite(max_job_seconds)) {
+    return fail("--max-job-seconds: must be a finite number ≥ 0 (0 = no limit)");
+  }
+  return true;
+}
+
 bool JobServiceOptions::IsValid(std::string* error) const {
   auto fail = [error](const std::string& why) {
     if (error) *error = why;
@@ -264,6 +330,7 @@ bool JobServiceOptions::IsValid(std::string* error) const {
   if (max_queued < 1) return fail("--max-queue: must be ≥ 1");
   if (max_attempts < 1) return fail("--max-attempts: must be ≥ 1");
   if (certify_rounds < 1 || certify_rounds > 50) return fail("certify_rounds: must be in [1, 50]");
+  if (!limits.IsValid(error)) return false;
   if (!rotors_dir.empty()) {
     std::error_code ec;
     if (!fs::is_directory(rotors_dir, ec)) {
@@ -283,6 +350,7 @@ struct JobService::Entry {
   std::string error;
   int attempts = 0;
   std::string rotor_source = "mbc500";
+  bool has_rotor_file = false;  ///< JOBS_DIR/<id>/rotor.toml (else the compiled-in MBC500)
   JobProgress progress;
   double submitted_at = 0.0;
   double started_at = 0.0;
@@ -290,6 +358,7 @@ struct JobService::Entry {
   json result;
   std::atomic<bool> cancel{false};
   bool cancel_requested = false;  ///< by a client (not by shutdown)
+  bool timed_out = false;         ///< by the watchdog (JobLimits::max_job_seconds)
 };
 
 JobService::JobService(JobServiceOptions options) : options_(std::move(options)) {
@@ -313,7 +382,11 @@ JobService::JobService(JobServiceOptions options) : options_(std::move(options))
     throw;
   }
   model::UseSingleThreadedBlas();
+  workers_running_ = options_.workers;
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  if (options_.limits.max_job_seconds > 0.0 && options_.workers > 0) {
+    watchdog_ = std::thread([this] { WatchdogLoop(); });
+  }
 }
 
 JobService::~JobService() {
@@ -383,9 +456,7 @@ void JobService::Rescan() {
       e->submitted_at = doc.value("submitted_at", 0.0);
       e->rotor_source = doc.value("rotor_source", std::string("mbc500"));
       e->job = ParseJobJson(doc.at("job"), (dir / "job.json").string());
-      if (fs::is_regular_file(dir / "rotor.toml")) {
-        e->job.rotor = fs::absolute(dir / "rotor.toml").lexically_normal().string();
-      }
+      e->has_rotor_file = fs::is_regular_file(dir / kRotorCopy);
     } catch (const std::exception& ex) {
       e->job_readable = false;
       e->error = std::string("job.json unreadable: ") + ex.what();
@@ -451,55 +522,65 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
                                  const std::string& source) {
   // --- parse and validate (std::invalid_argument, the CLI's messages) ---
   JobSpec job;
-  json doc;
+  std::optional<std::string> raw_rotor;
   if (format == JobFormat::kJson) {
-    try {
-      doc = json::parse(body);
-    } catch (const json::parse_error& e) {
-      throw std::invalid_argument(source + ": not valid JSON: " + e.what());
-    }
+    const json doc = ParseJsonInput(body, source);
     job = ParseJobJson(doc, source);
+    if (doc.is_object() && doc.contains("rotor")) raw_rotor = doc["rotor"].get<std::string>();
   } else {
     job = ParseJobToml(body, source);
+    if (auto value = toml::parse(body)["rotor"].value<std::string>()) raw_rotor = *value;
   }
   const ResolvedRotor rotor =
-      ResolveRemoteRotor(RawRotor(body, format, &doc), job.Origin("rotor"), options_.rotors_dir);
-  ValidateRunnable(job, rotor, source);
+      ResolveRemoteRotor(raw_rotor, job.Origin("rotor"), options_.rotors_dir);
+  ValidateRunnable(job, rotor, source, options_.limits);
   job.rotor.clear();
   job.origins.erase("rotor");
 
-  // --- persist and queue ---
-  std::unique_lock<std::mutex> lock(mutex_);
+  // --- reserve an id; the files are written without holding the lock ---
   SubmitOutcome out;
-  if (shutting_down_) {
-    out.message = "the server is shutting down";
-    return out;
-  }
-  if (static_cast<int>(queue_.size()) >= options_.max_queued) {
-    out.message = "queue full: " + std::to_string(queue_.size()) + " jobs waiting (limit " +
-                  std::to_string(options_.max_queued) + "); retry later";
-    return out;
-  }
-  static std::mt19937_64 rng{std::random_device{}()};
+  auto refused = [&]() -> bool {
+    if (shutting_down_) {
+      out.shutting_down = true;
+      out.message = "the server is shutting down";
+      return true;
+    }
+    if (static_cast<int>(queue_.size()) >= options_.max_queued) {
+      out.message = "queue full: " + std::to_string(queue_.size()) + " jobs waiting (limit " +
+                    std::to_string(options_.max_queued) + "); retry later";
+      return true;
+    }
+    return false;
+  };
   std::string id;
-  do {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
-    id = buf;
-  } while (jobs_.count(id) || fs::exists(JobDir(id)));
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (refused()) return out;
+    static std::mt19937_64 rng{std::random_device{}()};
+    do {
+      char buf[17];
+      std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
+      id = buf;
+    } while (jobs_.count(id) || reserved_ids_.count(id) || fs::exists(JobDir(id)));
+    reserved_ids_.insert(id);
+  }
 
   auto e = std::make_shared<Entry>();
   e->id = id;
   e->job = job;
   e->rotor_source = rotor.source;
+  e->has_rotor_file = !rotor.toml.empty();
   e->submitted_at = NowSeconds();
   const fs::path dir = JobDir(id);
+  auto unreserve = [&] {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    std::lock_guard<std::mutex> lock(mutex_);
+    reserved_ids_.erase(id);
+  };
   try {
     EnsureDirectory(dir.string());
-    if (!rotor.toml.empty()) {
-      WriteFileAtomic((dir / "rotor.toml").string(), rotor.toml);
-      e->job.rotor = fs::absolute(dir / "rotor.toml").lexically_normal().string();
-    }
+    if (e->has_rotor_file) WriteFileAtomic((dir / kRotorCopy).string(), rotor.toml);
     WriteJsonAtomic((dir / "job.json").string(),
                     json{{"id", id},
                          {"job", job.ToJson()},
@@ -515,16 +596,25 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
                                                         {"error", ""},
                                                         {"result", nullptr}});
   } catch (const std::exception& ex) {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
+    unreserve();
     throw std::runtime_error(std::string("cannot store the job: ") + ex.what());
   }
-  jobs_[id] = e;
-  queue_.push_back(id);
+
+  // --- queue ---
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reserved_ids_.erase(id);
+    if (refused()) {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+      return out;
+    }
+    jobs_[id] = e;
+    queue_.push_back(id);
+  }
   out.accepted = true;
   out.id = id;
   Log("job " + id + ": queued (rotor " + rotor.source + ")");
-  lock.unlock();
   work_cv_.notify_one();
   state_cv_.notify_all();
   return out;
@@ -569,7 +659,7 @@ CancelOutcome JobService::Cancel(const std::string& id, double wait_seconds) {
   }
   Log("job " + id + ": cancel requested");
   state_cv_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, wait_seconds)),
-                     [&] { return e->status != JobStatus::kRunning; });
+                     [&] { return e->status != JobStatus::kRunning || shutting_down_; });
   if (e->status == JobStatus::kCancelled) return CancelOutcome::kCancelled;
   if (IsFinal(e->status)) return CancelOutcome::kAlreadyFinished;
   return CancelOutcome::kCancelling;
@@ -628,7 +718,7 @@ bool JobService::WaitIdle(double timeout_seconds) const {
   });
 }
 
-void JobService::Shutdown() {
+void JobService::BeginShutdown() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!shutting_down_) {
@@ -639,10 +729,46 @@ void JobService::Shutdown() {
     }
   }
   work_cv_.notify_all();
+  state_cv_.notify_all();
+  watchdog_cv_.notify_all();
+}
+
+bool JobService::Shutdown(double grace_seconds) {
+  BeginShutdown();
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto stopped = [&] { return workers_running_ == 0; };
+    const bool done =
+        std::isfinite(grace_seconds)
+            ? state_cv_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, grace_seconds)),
+                                 stopped)
+            : (state_cv_.wait(lock, stopped), true);
+    if (!done) {
+      // Checkpoint: what is still running is recorded as queued, as if it had stopped in time
+      // (the attempt is not counted); the workers record nothing from now on.
+      abandoned_ = true;
+      for (auto& [id, e] : jobs_) {
+        if (e->status != JobStatus::kRunning) continue;
+        e->status = JobStatus::kQueued;
+        --e->attempts;
+        e->started_at = 0.0;
+        e->progress = JobProgress{};
+        e->progress.message = "interrupted by server shutdown; runs again after a restart";
+        WriteStateLocked(*e);
+        Log("job " + id + ": still running " + std::to_string(grace_seconds) +
+            " s after the shutdown began; left queued for the next start");
+      }
+      return false;
+    }
+  }
   for (std::thread& t : workers_) {
     if (t.joinable()) t.join();
   }
+  if (watchdog_.joinable()) watchdog_.join();
+  return true;
 }
+
+void JobService::Shutdown() { Shutdown(std::numeric_limits<double>::infinity()); }
 
 void JobService::WorkerLoop() {
   for (;;) {
@@ -650,11 +776,47 @@ void JobService::WorkerLoop() {
     {
       std::unique_lock<std::mutex> lock(mutex_);
       work_cv_.wait(lock, [&] { return shutting_down_ || !queue_.empty(); });
-      if (shutting_down_) return;
+      if (shutting_down_) break;
       id = queue_.front();
       queue_.pop_front();
     }
-    Execute(id);
+    try {
+      Execute(id);
+    } catch (...) {
+      // Execute catches what the job throws; this is for the bookkeeping around it (bad_alloc
+      // while recording a result, say): the job fails, the worker and the service live on.
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = jobs_.find(id);
+      if (it != jobs_.end() && it->second->status == JobStatus::kRunning && !abandoned_) {
+        it->second->status = JobStatus::kFailed;
+        it->second->error = "internal error while running the job";
+        it->second->finished_at = NowSeconds();
+        it->second->progress.stage = "finished";
+        WriteStateLocked(*it->second);
+      }
+    }
+    state_cv_.notify_all();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    --workers_running_;
+  }
+  state_cv_.notify_all();
+}
+
+void JobService::WatchdogLoop() {
+  const double limit = options_.limits.max_job_seconds;
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!shutting_down_) {
+    const double now = NowSeconds();
+    for (auto& [id, e] : jobs_) {
+      if (e->status == JobStatus::kRunning && !e->timed_out && now - e->started_at > limit) {
+        e->timed_out = true;
+        e->cancel = true;
+        Log("job " + id + ": time limit of " + std::to_string(limit) + " s reached; stopping it");
+      }
+    }
+    watchdog_cv_.wait_for(lock, std::chrono::milliseconds(250), [&] { return shutting_down_; });
   }
 }
 
@@ -683,6 +845,7 @@ void JobService::Execute(const std::string& id) {
   run.log = [this, raw](const std::string& line) {
     std::lock_guard<std::mutex> lock(mutex_);
     raw->progress.message = line;
+    if (line.rfind("verifying", 0) == 0) raw->progress.stage = "verifying";
   };
   run.progress = [this, raw](const solvers::SdpProgress& p) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -698,21 +861,34 @@ void JobService::Execute(const std::string& id) {
   SynthesisJobOutcome outcome;
   std::string failure;
   try {
-    outcome = RunSynthesisJob(e->job, run);
+    // The rotor copy runs under its name in the job's folder: messages, progress and gains.json
+    // never show the server's paths.
+    const model::RotorSpec spec =
+        e->has_rotor_file
+            ? model::ParseRotorSpec(ReadInputFile((fs::path(JobDir(id)) / kRotorCopy).string(),
+                                                  "rotor file", kMaxRotorFileBytes),
+                                    kRotorCopy)
+            : model::DefaultRotorSpec();
+    outcome = RunSynthesisJob(e->job, spec, run);
+    if (outcome.ok && e->has_rotor_file) outcome.table.rotor_path = kRotorCopy;
     if (!outcome.ok) failure = outcome.message;
+  } catch (const std::bad_alloc&) {
+    failure = "out of memory";
   } catch (const std::exception& ex) {
     failure = ex.what();
   }
   const double run_seconds = NowSeconds() - e->started_at;
 
-  bool cancelled = false, interrupted = false;
+  bool cancelled = false, interrupted = false, timed_out = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (abandoned_) return;  // Shutdown(grace) recorded this job as queued already
     cancelled = e->cancel_requested;
-    // Only Shutdown() raises the flag without a client's request.
-    interrupted = !cancelled && outcome.cancelled;
+    timed_out = !cancelled && e->timed_out;
+    // Only Shutdown() raises the flag without a client's request or the time limit.
+    interrupted = !cancelled && !timed_out && outcome.cancelled;
   }
-  if (!cancelled && !interrupted && failure.empty()) {
+  if (!cancelled && !interrupted && !timed_out && failure.empty()) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       e->progress.stage = "writing";
@@ -723,7 +899,7 @@ void JobService::Execute(const std::string& id) {
         Log("job " + id + ": " + warning);
       }
       WriteFileAtomic((fs::path(JobDir(id)) / "report.md").string(),
-                      ReportMarkdown(id, e->job, outcome, run_seconds));
+                      ReportMarkdown(id, e->job, e->rotor_source, outcome, run_seconds));
     } catch (const std::exception& ex) {
       failure = std::string("writing artefacts: ") + ex.what();
     }
@@ -732,12 +908,19 @@ void JobService::Execute(const std::string& id) {
   std::string line;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (abandoned_) return;
     cancelled = cancelled || e->cancel_requested;
     e->progress.stage = "finished";
     e->finished_at = NowSeconds();
     if (cancelled) {
       e->status = JobStatus::kCancelled;
       e->error = "cancelled by request while running";
+    } else if (timed_out) {
+      e->status = JobStatus::kFailed;
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%g", options_.limits.max_job_seconds);
+      e->error = std::string("stopped: the job ran longer than this server's limit of ") + buf +
+                 " s (gyrosyn serve --max-job-seconds)";
     } else if (interrupted) {
       // Server shutdown: the job runs again after a restart; this start does not count.
       e->status = JobStatus::kQueued;
