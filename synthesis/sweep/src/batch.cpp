@@ -180,7 +180,7 @@ BatchRow RunBatchJob(const std::vector<BatchJob>& jobs, int task, const std::str
     const SynthesisJobOutcome out = RunSynthesisJob(spec);
     FillFromOutcome(out, &row.result);
     row.result.seconds = seconds();
-    if (out.ok) {
+    if (out.ok()) {
       try {
         WriteSynthesisJobFiles(out, dir);  // a missing plot is only a warning
       } catch (const std::exception& e) {
