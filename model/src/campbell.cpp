@@ -1,5 +1,7 @@
 #include "gyrosyn/model/campbell.h"
 
+#include "gyrosyn/model/modal_analysis.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -46,18 +48,15 @@ CampbellMode ClassifyMode(std::complex<double> eigenvalue, const Eigen::VectorXc
   mode.frequency = std::abs(eigenvalue.imag());
   const double magnitude = std::abs(eigenvalue);
   mode.damping_ratio = magnitude > 0.0 ? -eigenvalue.real() / magnitude : 0.0;
-  // Positions of the two planes: x = [q_h (N); q_v (N); q̇_h; q̇_v].
+  // Positions of the two planes: x = [q_h (N); q_v (N); q̇_h; q̇_v]. For Im λ < 0 the conjugate
+  // pair whirls the same way: use the Im λ > 0 orientation.
   const int N = static_cast<int>(eigenvector.size()) / 4;
-  std::complex<double> cross = 0.0;
-  double norm = 0.0;
-  for (int i = 0; i < N; ++i) {
-    const std::complex<double> h = eigenvector[i], v = eigenvector[N + i];
-    cross += std::conj(h) * v;
-    norm += std::norm(h) + std::norm(v);
-  }
-  // For Im λ < 0 the conjugate pair whirls the same way: use the Im λ > 0 orientation.
-  const double orientation = eigenvalue.imag() < 0.0 ? -1.0 : 1.0;
-  mode.whirl_hv = norm > 0.0 ? -2.0 * orientation * cross.imag() / norm : 0.0;
+  const WhirlMeasure orbit =
+      eigenvalue.imag() < 0.0
+          ? MeasureWhirl(eigenvector.head(N).conjugate(), eigenvector.segment(N, N).conjugate())
+          : MeasureWhirl(eigenvector.head(N), eigenvector.segment(N, N));
+  mode.whirl_hv = orbit.whirl_hv;
+  mode.whirl_node = orbit.node;
 
   const double tol = 1e-8 * (1.0 + magnitude);
   if (eigenvalue.real() > tol) {
@@ -69,7 +68,9 @@ CampbellMode ClassifyMode(std::complex<double> eigenvalue, const Eigen::VectorXc
     mode.kind = WhirlKind::kPlanar;
   } else {
     mode.kind =
-        (mode.whirl_hv > 0.0) == (options.spin_hv > 0) ? WhirlKind::kForward : WhirlKind::kBackward;
+        ClassifyWhirl(mode.whirl_hv, options.whirl_threshold, options.spin_hv) == Whirl::kForward
+            ? WhirlKind::kForward
+            : WhirlKind::kBackward;
   }
   return mode;
 }
@@ -84,19 +85,49 @@ CampbellDiagram ComputeCampbell(const LpvPlant& full, const CampbellOptions& opt
         full.method + "\" with " + std::to_string(full.states()) + " states");
   }
   CampbellDiagram diagram;
+  const int nx = full.states(), N = nx / 4;
+  // The planes decouple when A has no entries between the h states [q_h, q̇_h] and the v states.
+  auto PlanesDecouple = [N](const Eigen::MatrixXd& A) {
+    for (int rb = 0; rb < 4; ++rb)
+      for (int cb = 0; cb < 4; ++cb)
+        if (rb % 2 != cb % 2 && A.block(rb * N, cb * N, N, N).cwiseAbs().maxCoeff() != 0.0) {
+          return false;
+        }
+    return true;
+  };
   const int count = options.speeds;
   for (int k = 0; k < count; ++k) {
     const double p = count == 1 ? 0.0 : full.pmax * k / (count - 1);
     diagram.speeds.push_back(p);
-    Eigen::EigenSolver<Eigen::MatrixXd> eig(full.A(p), true);
     std::vector<CampbellMode> modes;
-    if (eig.info() == Eigen::Success) {
+    auto add = [&](const Eigen::EigenSolver<Eigen::MatrixXd>& eig, const std::vector<int>& states) {
+      if (eig.info() != Eigen::Success) return;
       for (int i = 0; i < eig.eigenvalues().size(); ++i) {
         const std::complex<double> lambda = eig.eigenvalues()[i];
         if (lambda.imag() < 0.0) continue;  // one of each conjugate pair
         if (options.max_frequency > 0.0 && lambda.imag() > options.max_frequency) continue;
-        modes.push_back(ClassifyMode(lambda, eig.eigenvectors().col(i), options));
+        Eigen::VectorXcd x = Eigen::VectorXcd::Zero(nx);
+        for (size_t r = 0; r < states.size(); ++r) x[states[r]] = eig.eigenvectors()(r, i);
+        modes.push_back(ClassifyMode(lambda, x, options));
       }
+    };
+    const Eigen::MatrixXd A = full.A(p);
+    if (PlanesDecouple(A)) {
+      // No gyroscopic or cross coupling at this speed: each plane alone, so that the double
+      // frequencies of an isotropic rotor give one planar mode per plane.
+      for (int plane : {0, 1}) {
+        std::vector<int> states;
+        for (int block : {plane, plane + 2})
+          for (int i = 0; i < N; ++i) states.push_back(block * N + i);
+        Eigen::MatrixXd sub(states.size(), states.size());
+        for (size_t r = 0; r < states.size(); ++r)
+          for (size_t c = 0; c < states.size(); ++c) sub(r, c) = A(states[r], states[c]);
+        add(Eigen::EigenSolver<Eigen::MatrixXd>(sub, true), states);
+      }
+    } else {
+      std::vector<int> all(nx);
+      for (int i = 0; i < nx; ++i) all[i] = i;
+      add(Eigen::EigenSolver<Eigen::MatrixXd>(A, true), all);
     }
     std::sort(modes.begin(), modes.end(), [](const CampbellMode& a, const CampbellMode& b) {
       if (a.frequency != b.frequency) return a.frequency < b.frequency;
@@ -135,8 +166,11 @@ std::vector<std::vector<double>> CampbellCsvRows(const CampbellDiagram& diagram)
   return rows;
 }
 
-std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, double max_frequency) {
+std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, double max_frequency,
+                                  const std::vector<CampbellMarker>& critical,
+                                  const std::vector<int>& orders) {
   std::ostringstream gp;
+  gp.precision(10);
   gp << "set datafile separator ','\n"
      << "set title 'Campbell diagram (full model)'\n"
      << "set xlabel 'rotor speed p [rad/s]'\n"
@@ -144,6 +178,11 @@ std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, doub
      << "set grid\nset key left top\n"
      << "set xrange [0:" << pmax << "]\n";
   if (max_frequency > 0.0) gp << "set yrange [0:" << max_frequency << "]\n";
+  if (!critical.empty()) {
+    gp << "$critical << EOD\n";
+    for (const CampbellMarker& c : critical) gp << c.speed << " " << c.frequency << "\n";
+    gp << "EOD\n";
+  }
   const std::string file = "'" + csv_path + "' skip 1";
   gp << "plot " << file
      << " using 1:(($8 > 0 && $9 == 0) ? $5 : 1/0) with points pt 7 ps 0.6 lc rgb '#c0392b' "
@@ -156,8 +195,20 @@ std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, doub
         "lc rgb '#7f8c8d' title 'planar', \\\n"
      << "     " << file
      << " using 1:($9 > 0 ? $5 : 1/0) with points pt 2 ps 0.8 lc rgb '#000000' "
-        "title 'unstable', \\\n"
-     << "     x with lines dt 2 lc rgb '#27ae60' title '1x (omega = p)'\n";
+        "title 'unstable', \\\n";
+  std::vector<int> lines = orders;
+  if (std::find(lines.begin(), lines.end(), 1) == lines.end()) lines.insert(lines.begin(), 1);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const int k = lines[i];
+    gp << "     " << (k == 1 ? "x" : std::to_string(k) + "*x") << " with lines dt "
+       << (k == 1 ? 2 : 3) << " lc rgb '#27ae60' title '" << k
+       << "x (omega = " << (k == 1 ? "" : std::to_string(k)) << "p)'";
+    gp << ((i + 1 < lines.size() || !critical.empty()) ? ", \\\n" : "\n");
+  }
+  if (!critical.empty()) {
+    gp << "     $critical using 1:2 with points pt 4 ps 1.6 lw 2 lc rgb '#8e44ad' "
+          "title 'critical speeds'\n";
+  }
   return gp.str();
 }
 

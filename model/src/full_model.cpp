@@ -1,6 +1,7 @@
-// The full FE model as an affine LPV plant (SPEC §2.5):
+// The full FE model as an affine LPV plant (docs/model.md):
 //   x = [q_h; q_v; q̇_h; q̇_v] (8n states),
-//   A0 = [[0, I], [−M⁻¹K, −M⁻¹C]] with K = blkdiag(Kh, Kv), C = blkdiag(C, C),
+//   A0 = [[0, I], [−M⁻¹K, −M⁻¹C]] with K = [[Kh, Khv], [Kvh, Kv]],
+//   C = [[C_m + Ch, Chv], [Cvh, C_m + Cv]] (modal damping C_m, support damping and cross terms),
 //   A1 = −M⁻¹ G(p)/p in the velocity rows, G(p)/p = [[0, −Jp], [Jp, 0]],
 //   B = [0; M⁻¹F], C = [Cq 0], Cv = [0 Cq], Bd = unbalance force [f_h, f_v] at the node.
 #include <Eigen/SparseCholesky>
@@ -24,7 +25,9 @@ LpvPlant FullModel(const RotorModel& rotor) {
   }
   const Eigen::MatrixXd MinvKh = mass.solve(Eigen::MatrixXd(rotor.Kh));
   const Eigen::MatrixXd MinvKv = mass.solve(Eigen::MatrixXd(rotor.Kv));
-  const Eigen::MatrixXd MinvC = mass.solve(rotor.DampingDense());
+  const Eigen::MatrixXd Cm = rotor.DampingDense();
+  const Eigen::MatrixXd MinvCh = mass.solve(Cm + Eigen::MatrixXd(rotor.supports.Ch));
+  const Eigen::MatrixXd MinvCv = mass.solve(Cm + Eigen::MatrixXd(rotor.supports.Cv));
   const Eigen::MatrixXd MinvJp = mass.solve(Eigen::MatrixXd(rotor.Jp));
   const Eigen::MatrixXd MinvF = mass.solve(rotor.F);
 
@@ -33,10 +36,16 @@ LpvPlant FullModel(const RotorModel& rotor) {
   plant.A0.topRightCorner(nq, nq).setIdentity();
   plant.A0.block(nq, 0, N, N) = -MinvKh;
   plant.A0.block(nq + N, N, N, N) = -MinvKv;
-  plant.A0.block(nq, nq, N, N) = -MinvC;
-  plant.A0.block(nq + N, nq + N, N, N) = -MinvC;
+  plant.A0.block(nq, nq, N, N) = -MinvCh;
+  plant.A0.block(nq + N, nq + N, N, N) = -MinvCv;
+  if (rotor.supports.cross_coupled) {
+    plant.A0.block(nq, N, N, N) = -mass.solve(Eigen::MatrixXd(rotor.supports.Khv));
+    plant.A0.block(nq + N, 0, N, N) = -mass.solve(Eigen::MatrixXd(rotor.supports.Kvh));
+    plant.A0.block(nq, nq + N, N, N) = -mass.solve(Eigen::MatrixXd(rotor.supports.Chv));
+    plant.A0.block(nq + N, nq, N, N) = -mass.solve(Eigen::MatrixXd(rotor.supports.Cvh));
+  }
 
-  // Horizontal plane receives +p Jp q̇_v, vertical −p Jp q̇_h (SPEC §2.2).
+  // Horizontal plane receives +p Jp q̇_v, vertical −p Jp q̇_h (docs/model.md).
   plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
   plant.A1.block(nq, nq + N, N, N) = MinvJp;
   plant.A1.block(nq + N, nq, N, N) = -MinvJp;

@@ -1,5 +1,5 @@
-// The conventional comparator ([6], SPEC §4): balanced truncation of the full model at one fixed
-// speed p, unstable part kept whole (SLICOT AB09MD), redone for every p.
+// The conventional comparator ([6], docs/model.md): balanced truncation of the full model at one
+// fixed speed p, unstable part kept whole (SLICOT AB09MD), redone for every p.
 //
 // The truncation is computed for the current → sensor channel u → y only. The unbalance input
 // Bd and the sensor-velocity output Cv are carried along with a negligible weight, so they are
@@ -15,6 +15,7 @@
 namespace gyrosyn::model {
 
 LpvPlant ReduceConventional(const RotorModel& rotor, double p, int order) {
+  RequireMagneticBearings(rotor, "the conventional reduction");
   if (!std::isfinite(p) || p < 0.0) {
     throw std::invalid_argument(rotor.spec.source + ": conventional reduction speed p = " +
                                 std::to_string(p) + " rad/s: must be finite and >= 0");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -20,8 +21,9 @@ struct PlaneModes {
 };
 PlaneModes ComputePlaneModes(const RotorModel& rotor, int plane, int count);
 
-/// Φᵀ C Φ for the rotor damping C = (M Φd) diag(c) (M Φd)ᵀ, without forming C.
-Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd& phi);
+/// Φᵀ (C_m + C_plane) Φ for the modal damping C_m = (M Φd) diag(c) (M Φd)ᵀ (without forming it)
+/// plus the direct support damping of `plane` (0 = Ch, 1 = Cv).
+Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd& phi, int plane);
 
 /// Throws std::invalid_argument unless 1 ≤ r ≤ 2n.
 void CheckModesPerPlane(const RotorModel& rotor, int modes_per_plane);
@@ -31,13 +33,19 @@ struct PlaneBlocks {
   Eigen::MatrixXd A, Bu, Cy, Cyv;  ///< dynamics, current input, sensor position/velocity
   Eigen::VectorXd bd;              ///< unbalance force input (zero when the rotor has none)
 };
-/// The LPV plant of two reduced planes, x = [x_h; x_v]: A0 = blkdiag(A_h, A_v),
-/// A1 = [[0, gyro_hv], [−gyro_vh, 0]] (the horizontal plane receives +p Jp q̇_v, the vertical
-/// −p Jp q̇_h, SPEC §2.2), block-diagonal B, C, Cv, Bd = [bd_h, bd_v]; pmax, ki, r, method set,
-/// state_scale = 1 (callers with a better scaling overwrite it).
+/// The LPV plant of two reduced planes, x = [x_h; x_v]:
+/// A0 = [[A_h, couple_hv], [couple_vh, A_v]] (speed-independent cross coupling of the passive
+/// supports, empty = none), A1 = [[0, gyro_hv], [−gyro_vh, 0]] (the horizontal plane receives
+/// +p Jp q̇_v, the vertical −p Jp q̇_h, docs/model.md), block-diagonal B, C, Cv,
+/// Bd = [bd_h, bd_v]; pmax, ki, r, method set, state_scale = 1 (callers with a better scaling
+/// overwrite it).
 LpvPlant ConnectPlanes(const RotorModel& rotor, const PlaneBlocks& h, const PlaneBlocks& v,
                        const Eigen::MatrixXd& gyro_hv, const Eigen::MatrixXd& gyro_vh,
+                       const Eigen::MatrixXd& couple_hv, const Eigen::MatrixXd& couple_vh,
                        int modes_per_plane, const std::string& method);
+
+/// Nodes (0-based displacement DOFs, ascending) of the cross-coupled supports.
+std::vector<int> CrossCoupledDofs(const RotorModel& rotor);
 
 /// Per-plane balanced (`coprime` false: AB09MD, unstable part kept) or coprime-factor balanced
 /// (AB09FD) truncation to order 2r per plane, gyro channel kept, exact gyro reconnection.

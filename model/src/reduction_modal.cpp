@@ -1,10 +1,12 @@
-// Per-plane modal truncation and exact gyro reconnection (SPEC §4).
+// Per-plane modal truncation and exact gyro / cross-coupled-support reconnection (docs/model.md).
 //
-// Per plane (no gyro terms): K φ = ω² M φ with K = Kh or Kv (AMB negative stiffness included),
-// Φᵀ M Φ = I, keep the r smallest ω². With x_p = [ξ; ξ̇]:
-//   A_p = [[0, I], [−Ω_r, −Φ_rᵀ C Φ_r]],  Bu = [0; Φ_rᵀ F],  Bw = [0; Φ_rᵀ],
-//   Cy = [Cq Φ_r, 0],  Cz = [0, Φ_r],  Cyv = [0, Cq Φ_r].
-// LPV plant x_s = [x_h; x_v]: A0 = blkdiag(A_h, A_v), A1 = [[0, Bw_h Jp Cz_v], [−Bw_v Jp Cz_h, 0]].
+// Per plane (no gyro terms): K φ = ω² M φ with K = Kh or Kv (AMB negative stiffness and the
+// supports' direct stiffness included), Φᵀ M Φ = I, keep the r smallest ω². With x_p = [ξ; ξ̇]:
+//   A_p = [[0, I], [−Ω_r, −Φ_rᵀ C_p Φ_r]],  Bu = [0; Φ_rᵀ F],  Bw = [0; Φ_rᵀ],
+//   Cy = [Cq Φ_r, 0],  Cz = [0, Φ_r],  Cd = [Φ_r, 0],  Cyv = [0, Cq Φ_r]
+// (C_p = modal damping + the plane's direct support damping). LPV plant x_s = [x_h; x_v]:
+//   A0 = [[A_h, −Bw_h (Khv Cd_v + Chv Cz_v)], [−Bw_v (Kvh Cd_h + Cvh Cz_h), A_v]],
+//   A1 = [[0, Bw_h Jp Cz_v], [−Bw_v Jp Cz_h, 0]].
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -126,15 +128,30 @@ PlaneModes ComputePlaneModes(const RotorModel& rotor, int plane, int count) {
   return modes;
 }
 
-Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd& phi) {
-  if (rotor.damping_modes.cols() == 0) return Eigen::MatrixXd::Zero(phi.cols(), phi.cols());
-  const Eigen::MatrixXd MPhi = rotor.M * phi;                        // (2n×r)
-  const Eigen::MatrixXd W = MPhi.transpose() * rotor.damping_modes;  // Φᵀ M Φd (r×k)
-  return W * rotor.damping_coeffs.asDiagonal() * W.transpose();
+Eigen::MatrixXd ProjectedDamping(const RotorModel& rotor, const Eigen::MatrixXd& phi, int plane) {
+  Eigen::MatrixXd projected = Eigen::MatrixXd::Zero(phi.cols(), phi.cols());
+  if (rotor.damping_modes.cols() > 0) {
+    const Eigen::MatrixXd MPhi = rotor.M * phi;                        // (2n×r)
+    const Eigen::MatrixXd W = MPhi.transpose() * rotor.damping_modes;  // Φᵀ M Φd (r×k)
+    projected = W * rotor.damping_coeffs.asDiagonal() * W.transpose();
+  }
+  const Eigen::SparseMatrix<double>& Cs = plane == 0 ? rotor.supports.Ch : rotor.supports.Cv;
+  if (Cs.nonZeros() > 0) projected += phi.transpose() * (Cs * phi);
+  return projected;
+}
+
+std::vector<int> CrossCoupledDofs(const RotorModel& rotor) {
+  std::vector<int> dofs;
+  for (const SupportSpec& s : rotor.spec.supports) {
+    if (s.cross_coupled()) dofs.push_back(2 * (s.node - 1));
+  }
+  std::sort(dofs.begin(), dofs.end());
+  return dofs;
 }
 
 LpvPlant ConnectPlanes(const RotorModel& rotor, const PlaneBlocks& h, const PlaneBlocks& v,
                        const Eigen::MatrixXd& gyro_hv, const Eigen::MatrixXd& gyro_vh,
+                       const Eigen::MatrixXd& couple_hv, const Eigen::MatrixXd& couple_vh,
                        int modes_per_plane, const std::string& method) {
   const int np = static_cast<int>(h.A.rows()), nx = 2 * np;
   const int nb = rotor.num_bearings(), ns = rotor.num_sensors();
@@ -142,6 +159,8 @@ LpvPlant ConnectPlanes(const RotorModel& rotor, const PlaneBlocks& h, const Plan
   plant.A0 = Eigen::MatrixXd::Zero(nx, nx);
   plant.A0.topLeftCorner(np, np) = h.A;
   plant.A0.bottomRightCorner(np, np) = v.A;
+  if (couple_hv.size() > 0) plant.A0.topRightCorner(np, np) = couple_hv;
+  if (couple_vh.size() > 0) plant.A0.bottomLeftCorner(np, np) = couple_vh;
   plant.A1 = Eigen::MatrixXd::Zero(nx, nx);
   plant.A1.topRightCorner(np, np) = gyro_hv;
   plant.A1.bottomLeftCorner(np, np) = -gyro_vh;
@@ -177,7 +196,7 @@ PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes) {
   p.A = Eigen::MatrixXd::Zero(2 * r, 2 * r);
   p.A.topRightCorner(r, r).setIdentity();
   p.A.bottomLeftCorner(r, r) = Eigen::MatrixXd((-pm.omega2).asDiagonal());
-  p.A.bottomRightCorner(r, r) = -internal::ProjectedDamping(rotor, phi);
+  p.A.bottomRightCorner(r, r) = -internal::ProjectedDamping(rotor, phi, plane);
   p.Bu = Eigen::MatrixXd::Zero(2 * r, rotor.num_bearings());
   p.Bu.bottomRows(r) = phi.transpose() * rotor.F;
   p.Bw = Eigen::MatrixXd::Zero(2 * r, dofs);
@@ -186,6 +205,8 @@ PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes) {
   p.Cy.leftCols(r) = rotor.Cq * phi;
   p.Cz = Eigen::MatrixXd::Zero(dofs, 2 * r);
   p.Cz.rightCols(r) = phi;
+  p.Cd = Eigen::MatrixXd::Zero(dofs, 2 * r);
+  p.Cd.leftCols(r) = phi;
   p.Cyv = Eigen::MatrixXd::Zero(rotor.num_sensors(), 2 * r);
   p.Cyv.rightCols(r) = rotor.Cq * phi;
   return p;
@@ -203,10 +224,16 @@ LpvPlant ReduceModal(const RotorModel& rotor, int r) {
     return b;
   };
   const Eigen::MatrixXd Jp(rotor.Jp);
+  Eigen::MatrixXd couple_hv, couple_vh;
+  if (rotor.supports.cross_coupled) {
+    const SupportMatrices& s = rotor.supports;
+    couple_hv = -h.Bw * (s.Khv * v.Cd + s.Chv * v.Cz);
+    couple_vh = -v.Bw * (s.Kvh * h.Cd + s.Cvh * h.Cz);
+  }
   LpvPlant plant = internal::ConnectPlanes(rotor, blocks(h), blocks(v), h.Bw * Jp * v.Cz,
-                                           v.Bw * Jp * h.Cz, r, "modal");
+                                           v.Bw * Jp * h.Cz, couple_hv, couple_vh, r, "modal");
 
-  // Modal scaling T = diag(|ω_i| on ξ_i, 1 on ξ̇_i) (SPEC §5); guard against ω ≈ 0.
+  // Modal scaling T = diag(|ω_i| on ξ_i, 1 on ξ̇_i) (docs/synthesis.md); guard against ω ≈ 0.
   plant.state_scale = Eigen::VectorXd::Ones(nx);
   const double wmax =
       std::sqrt(std::max(h.omega2.cwiseAbs().maxCoeff(), v.omega2.cwiseAbs().maxCoeff()));
@@ -222,6 +249,7 @@ LpvPlant ReduceModal(const RotorModel& rotor, int r) {
 }  // namespace
 
 LpvPlant ReduceRotor(const RotorModel& rotor, ReductionMethod method, int modes_per_plane) {
+  RequireMagneticBearings(rotor, "the plane reduction");
   internal::CheckModesPerPlane(rotor, modes_per_plane);
   switch (method) {
     case ReductionMethod::kModal:

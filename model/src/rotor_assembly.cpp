@@ -1,6 +1,7 @@
-// Finite-element assembly of the rotor (SPEC §2.1–2.4): lumped elements joined by massless
-// Euler–Bernoulli beams, optional distributed-mass shaft segments, AMB linearisation, modal
-// damping on the free–free flexible modes, actuator and sensor maps.
+// Finite-element assembly of the rotor (docs/model.md, docs/rotors.md): lumped elements joined by
+// massless Euler–Bernoulli beams, optional distributed-mass shaft segments (Euler–Bernoulli or
+// Timoshenko), rigid disks, passive supports, AMB linearisation, modal damping on the free–free
+// flexible modes, actuator and sensor maps.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -22,7 +23,7 @@ using Matrix4 = Eigen::Matrix4d;
 constexpr int kDenseNodeLimit = 200;
 constexpr int kSparseModeCount = 24;
 
-// Euler–Bernoulli beam stiffness for DOFs [w1, θ1, w2, θ2] (SPEC §2.1).
+// Euler–Bernoulli beam stiffness for DOFs [w1, θ1, w2, θ2] (docs/model.md).
 Matrix4 BeamStiffness(double EI, double a) {
   Matrix4 k;
   k << 12, 6 * a, -12, 6 * a,               //
@@ -133,6 +134,15 @@ double EstimateShift(const Eigen::SparseMatrix<double>& K0, const Eigen::SparseM
 
 }  // namespace
 
+void RequireMagneticBearings(const RotorModel& rotor, const std::string& where) {
+  if (rotor.has_magnetic_bearings()) return;
+  throw std::invalid_argument(
+      rotor.spec.source + ": " + where +
+      " needs magnetic bearings to control, but the rotor has none (no [bearings] table): a "
+      "rotor on passive supports alone can be analysed with `gyrosyn model`, not reduced or "
+      "controlled");
+}
+
 Eigen::MatrixXd RotorModel::DampingDense() const {
   const Eigen::MatrixXd MPhi = M * damping_modes;
   return MPhi * damping_coeffs.asDiagonal() * MPhi.transpose();
@@ -199,12 +209,20 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
     }
   }
 
+  // Rigid disks: m on the displacement DOF, I_d on the rotation DOF, I_p in Jp.
+  for (const DiskSpec& d : spec.disks) {
+    const int dof = 2 * (d.node - 1);
+    tm.emplace_back(dof, dof, d.mass);
+    if (d.diametral_inertia != 0.0) tm.emplace_back(dof + 1, dof + 1, d.diametral_inertia);
+    if (d.polar_inertia != 0.0) tj.emplace_back(dof + 1, dof + 1, d.polar_inertia);
+  }
+
   model.M = FromTriplets(N, tm);
   model.K0 = FromTriplets(N, tk);
   model.Jp = FromTriplets(N, tj);
   model.total_mass = internal::TotalMass(spec);
 
-  // AMB linearisation (SPEC §2.3).
+  // AMB linearisation (docs/model.md) and the direct stiffness of the passive supports.
   model.bearings = internal::LineariseBearings(spec, model.total_mass);
   const int nb = static_cast<int>(spec.bearing_elements.size());
   Triplets th, tv;
@@ -215,6 +233,29 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
     tv.emplace_back(dof, dof, -model.bearings.kx_v);
     model.F(dof, j) = model.bearings.ki;
   }
+  Triplets tch, tcv, tkhv, tkvh, tchv, tcvh;
+  for (const SupportSpec& s : spec.supports) {
+    const int dof = 2 * (s.node - 1);
+    th.emplace_back(dof, dof, s.k_h);
+    tv.emplace_back(dof, dof, s.k_v);
+    auto add = [dof](Triplets& t, double value) {
+      if (value != 0.0) t.emplace_back(dof, dof, value);
+    };
+    add(tch, s.c_h);
+    add(tcv, s.c_v);
+    add(tkhv, s.k_hv);
+    add(tkvh, s.k_vh);
+    add(tchv, s.c_hv);
+    add(tcvh, s.c_vh);
+    model.supports.damped = model.supports.damped || s.c_h != 0.0 || s.c_v != 0.0;
+    model.supports.cross_coupled = model.supports.cross_coupled || s.cross_coupled();
+  }
+  model.supports.Ch = FromTriplets(N, tch);
+  model.supports.Cv = FromTriplets(N, tcv);
+  model.supports.Khv = FromTriplets(N, tkhv);
+  model.supports.Kvh = FromTriplets(N, tkvh);
+  model.supports.Chv = FromTriplets(N, tchv);
+  model.supports.Cvh = FromTriplets(N, tcvh);
   model.Kh = model.K0 + FromTriplets(N, th);
   model.Kv = model.K0 + FromTriplets(N, tv);
   model.Kh.makeCompressed();
@@ -227,7 +268,7 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
 
   model.unbalance_dof = spec.unbalance_element > 0 ? 2 * (spec.unbalance_element - 1) : -1;
 
-  // Free–free modes of (K0, M) and modal damping on the flexible ones (SPEC §2.4).
+  // Free–free modes of (K0, M) and modal damping on the flexible ones (docs/model.md).
   internal::ModesOptions options;
   options.dense_limit = 2 * kDenseNodeLimit;
   options.count = std::min(N, kSparseModeCount);

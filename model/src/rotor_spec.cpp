@@ -1,10 +1,11 @@
 // Rotor files (TOML, toml++) → RotorSpec, with validation. Every error is a
-// std::invalid_argument "FILE:LINE: key 'table.key': rule" (SPEC §8, exit code 2).
+// std::invalid_argument "FILE:LINE: key 'table.key': rule, got v" (exit code 2; docs/rotors.md).
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -34,6 +35,7 @@ double TotalMass(const RotorSpec& spec) {
   for (const ShaftSegmentSpec& s : spec.shaft_segments) {
     m += spec.density * M_PI * s.diameter * s.diameter / 4.0 * s.length;
   }
+  for (const DiskSpec& d : spec.disks) m += d.mass;
   return m;
 }
 
@@ -41,6 +43,7 @@ BearingLinearisation LineariseBearings(const RotorSpec& spec, double total_mass)
   BearingLinearisation lin;
   const double ksf = spec.force_constant, b = spec.bias_current, g0 = spec.nominal_gap;
   const int nb = static_cast<int>(spec.bearing_elements.size());
+  if (nb == 0) return lin;  // no AMBs: all zero
   lin.ki = 4.0 * ksf * b / (g0 * g0);
   lin.steady_current_v = nb > 0 && lin.ki > 0 ? total_mass * kGravity / (nb * lin.ki) : 0.0;
   lin.kx_h = 4.0 * ksf * (b * b) / (g0 * g0 * g0);
@@ -55,11 +58,28 @@ namespace {
   throw std::invalid_argument(spec.source + ": key '" + key + "': " + rule);
 }
 
+std::string Got(double v) {
+  std::ostringstream os;
+  os << ", got " << v;
+  return os.str();
+}
+
 void CheckPositive(const RotorSpec& spec, const std::string& key, double v) {
-  if (!std::isfinite(v) || v <= 0.0) {
-    std::ostringstream os;
-    os << "must be a finite number > 0 (got " << v << ")";
-    Fail(spec, key, os.str());
+  if (!std::isfinite(v) || v <= 0.0) Fail(spec, key, "must be a finite number > 0" + Got(v));
+}
+
+void CheckNonNegative(const RotorSpec& spec, const std::string& key, double v) {
+  if (!std::isfinite(v) || v < 0.0) Fail(spec, key, "must be a finite number >= 0" + Got(v));
+}
+
+void CheckFinite(const RotorSpec& spec, const std::string& key, double v) {
+  if (!std::isfinite(v)) Fail(spec, key, "must be finite" + Got(v));
+}
+
+void CheckNode(const RotorSpec& spec, const std::string& key, int node, int n) {
+  if (node < 1 || node > n) {
+    Fail(spec, key,
+         "node must exist (valid: 1.." + std::to_string(n) + "), got " + std::to_string(node));
   }
 }
 
@@ -110,11 +130,55 @@ void ValidateRotorSpec(const RotorSpec& spec) {
     }
   }
   const int n = NodeCount(spec);
-  CheckIndexList(spec, "bearings.elements", spec.bearing_elements, n, false);
+  std::set<int> disk_nodes, support_nodes;
+  for (size_t k = 0; k < spec.disks.size(); ++k) {
+    const DiskSpec& d = spec.disks[k];
+    const std::string key = "disk[" + std::to_string(k + 1) + "]";
+    CheckNode(spec, key + ".node", d.node, n);
+    if (!disk_nodes.insert(d.node).second) {
+      Fail(spec, key + ".node",
+           "one disk per node (node " + std::to_string(d.node) + " has two), got " +
+               std::to_string(d.node));
+    }
+    CheckPositive(spec, key + ".mass", d.mass);
+    CheckNonNegative(spec, key + ".polar_inertia", d.polar_inertia);
+    CheckNonNegative(spec, key + ".diametral_inertia", d.diametral_inertia);
+    if (d.diametral_inertia < 0.5 * d.polar_inertia * (1.0 - 1e-12)) {
+      Fail(spec, key + ".diametral_inertia",
+           "must be >= polar_inertia / 2 (a rigid body of revolution has I_d = I_p/2 + ∫x² dm)" +
+               Got(d.diametral_inertia));
+    }
+  }
+  for (size_t k = 0; k < spec.supports.size(); ++k) {
+    const SupportSpec& s = spec.supports[k];
+    const std::string key = "support[" + std::to_string(k + 1) + "]";
+    CheckNode(spec, key + ".node", s.node, n);
+    if (!support_nodes.insert(s.node).second) {
+      Fail(spec, key + ".node",
+           "one support per node (node " + std::to_string(s.node) + " has two), got " +
+               std::to_string(s.node));
+    }
+    CheckPositive(spec, key + ".k_h", s.k_h);
+    CheckPositive(spec, key + ".k_v", s.k_v);
+    CheckNonNegative(spec, key + ".c_h", s.c_h);
+    CheckNonNegative(spec, key + ".c_v", s.c_v);
+    CheckFinite(spec, key + ".k_hv", s.k_hv);
+    CheckFinite(spec, key + ".k_vh", s.k_vh);
+    CheckFinite(spec, key + ".c_hv", s.c_hv);
+    CheckFinite(spec, key + ".c_vh", s.c_vh);
+    const double cs = 0.5 * (s.c_hv + s.c_vh);
+    if (s.c_h * s.c_v < cs * cs) {
+      Fail(spec, key + ".c_hv",
+           "support damping must dissipate: c_h c_v >= ((c_hv + c_vh)/2)^2" + Got(s.c_hv));
+    }
+  }
   CheckIndexList(spec, "sensors.elements", spec.sensor_elements, n, true);
-  CheckPositive(spec, "bearings.force_constant", spec.force_constant);
-  CheckPositive(spec, "bearings.bias_current", spec.bias_current);
-  CheckPositive(spec, "bearings.nominal_gap", spec.nominal_gap);
+  if (!spec.bearing_elements.empty()) {
+    CheckIndexList(spec, "bearings.elements", spec.bearing_elements, n, false);
+    CheckPositive(spec, "bearings.force_constant", spec.force_constant);
+    CheckPositive(spec, "bearings.bias_current", spec.bias_current);
+    CheckPositive(spec, "bearings.nominal_gap", spec.nominal_gap);
+  }
   if (!std::isfinite(spec.modal_damping) || spec.modal_damping < 0.0 || spec.modal_damping >= 1.0) {
     Fail(spec, "damping.modal_ratio", "must be in [0, 1)");
   }
@@ -131,17 +195,33 @@ void ValidateRotorSpec(const RotorSpec& spec) {
     }
     if (!std::isfinite(spec.unbalance_phase)) Fail(spec, "unbalance.phase", "must be finite");
   }
+  if (spec.bearing_elements.empty()) return;
   const BearingLinearisation lin = LineariseBearings(spec, TotalMass(spec));
   if (lin.steady_current_v >= spec.bias_current) {
     std::ostringstream os;
     os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
        << " A must be below the bias current b = " << spec.bias_current
-       << " A (linearisation is non-physical; raise the bias or the force constant)";
+       << " A (linearisation is non-physical; raise the bias or the force constant)"
+       << Got(spec.bias_current);
     Fail(spec, "bearings.bias_current", os.str());
   }
 }
 
 }  // namespace internal
+
+DiskSpec DiskFromGeometry(int node, double width, double inner_diameter, double outer_diameter,
+                          double density) {
+  DiskSpec d;
+  d.node = node;
+  d.width = width;
+  d.inner_diameter = inner_diameter;
+  d.outer_diameter = outer_diameter;
+  const double D2 = outer_diameter * outer_diameter, d2 = inner_diameter * inner_diameter;
+  d.mass = density * M_PI * (D2 - d2) * width / 4.0;
+  d.polar_inertia = d.mass * (D2 + d2) / 8.0;
+  d.diametral_inertia = d.polar_inertia / 2.0 + d.mass * width * width / 12.0;
+  return d;
+}
 
 namespace {
 
@@ -163,8 +243,8 @@ class RotorFileReader {
     RotorSpec spec;
     spec.source = source_;
     CheckKeys(root, "",
-              {"name", "material", "shaft", "element", "shaft_segment", "bearings", "sensors",
-               "damping", "speed", "unbalance"});
+              {"name", "material", "shaft", "element", "shaft_segment", "disk", "support",
+               "bearings", "sensors", "damping", "speed", "unbalance"});
     if (const toml::node* name = root.get("name")) {
       if (!name->is_string()) Fail(*name, "name", "expected a string");
       spec.name = **name->as_string();
@@ -230,12 +310,21 @@ class RotorFileReader {
     }
     const int n = internal::NodeCount(spec);
 
-    const toml::table& bearings = RequireTable(root, "bearings");
-    CheckKeys(bearings, "bearings", {"elements", "force_constant", "bias_current", "nominal_gap"});
-    spec.bearing_elements = IndexList(bearings, "bearings", "elements", n, true);
-    spec.force_constant = Positive(bearings, "bearings", "force_constant", true);
-    spec.bias_current = Positive(bearings, "bearings", "bias_current", true);
-    spec.nominal_gap = Positive(bearings, "bearings", "nominal_gap", true);
+    ReadDisks(root, spec, n);
+    ReadSupports(root, spec, n);
+
+    // [bearings] (the AMBs) is optional: without it the rotor is a passive one (model only).
+    const toml::table* bearings = nullptr;
+    if (const toml::node* b = root.get("bearings")) {
+      if (!b->is_table()) Fail(*b, "bearings", "expected a table [bearings]");
+      bearings = b->as_table();
+      CheckKeys(*bearings, "bearings",
+                {"elements", "force_constant", "bias_current", "nominal_gap"});
+      spec.bearing_elements = IndexList(*bearings, "bearings", "elements", n, true);
+      spec.force_constant = Positive(*bearings, "bearings", "force_constant", true);
+      spec.bias_current = Positive(*bearings, "bearings", "bias_current", true);
+      spec.nominal_gap = Positive(*bearings, "bearings", "nominal_gap", true);
+    }
 
     if (const toml::node* sensors = root.get("sensors")) {
       if (!sensors->is_table()) Fail(*sensors, "sensors", "expected a table [sensors]");
@@ -247,7 +336,9 @@ class RotorFileReader {
     CheckKeys(damping, "damping", {"modal_ratio"});
     spec.modal_damping = Number(damping, "damping", "modal_ratio", true);
     if (spec.modal_damping < 0.0 || spec.modal_damping >= 1.0) {
-      Fail(*damping.get("modal_ratio"), "damping.modal_ratio", "must be in [0, 1)");
+      std::ostringstream os;
+      os << "must be in [0, 1), got " << spec.modal_damping;
+      Fail(*damping.get("modal_ratio"), "damping.modal_ratio", os.str());
     }
 
     const toml::table& speed = RequireTable(root, "speed");
@@ -271,19 +362,24 @@ class RotorFileReader {
       }
       spec.unbalance_magnitude = Number(t, "unbalance", "magnitude", true);
       if (spec.unbalance_magnitude < 0.0) {
-        Fail(*t.get("magnitude"), "unbalance.magnitude", "must be >= 0");
+        std::ostringstream os;
+        os << "must be >= 0, got " << spec.unbalance_magnitude;
+        Fail(*t.get("magnitude"), "unbalance.magnitude", os.str());
       }
       if (t.get("phase")) spec.unbalance_phase = Number(t, "unbalance", "phase", true);
     }
 
-    // Physical consistency of the AMB linearisation (SPEC §2.3).
-    const BearingLinearisation lin = internal::LineariseBearings(spec, internal::TotalMass(spec));
-    if (lin.steady_current_v >= spec.bias_current) {
-      std::ostringstream os;
-      os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
-         << " A must be below the bias current b = " << spec.bias_current
-         << " A (linearisation is non-physical; raise the bias or the force constant)";
-      Fail(*bearings.get("bias_current"), "bearings.bias_current", os.str());
+    // Physical consistency of the AMB linearisation (docs/model.md).
+    if (bearings) {
+      const BearingLinearisation lin = internal::LineariseBearings(spec, internal::TotalMass(spec));
+      if (lin.steady_current_v >= spec.bias_current) {
+        std::ostringstream os;
+        os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
+           << " A must be below the bias current b = " << spec.bias_current
+           << " A (linearisation is non-physical; raise the bias or the force constant), got "
+           << spec.bias_current;
+        Fail(*bearings->get("bias_current"), "bearings.bias_current", os.str());
+      }
     }
     return spec;
   }
@@ -356,7 +452,11 @@ class RotorFileReader {
     } else {
       Fail(*node, full, "expected a number");
     }
-    if (!std::isfinite(v)) Fail(*node, full, "must be finite (got nan or inf)");
+    if (!std::isfinite(v)) {
+      std::ostringstream os;
+      os << "must be finite, got " << v;
+      Fail(*node, full, os.str());
+    }
     return v;
   }
 
@@ -366,7 +466,7 @@ class RotorFileReader {
     const toml::node* node = t.get(key);
     if (node && v <= 0.0) {
       std::ostringstream os;
-      os << "must be > 0 (got " << v << ")";
+      os << "must be > 0, got " << v;
       Fail(*node, Join(prefix, key), os.str());
     }
     return v;
@@ -396,6 +496,128 @@ class RotorFileReader {
     }
     if (list.empty()) Fail(*node, full, "must list at least one element");
     return list;
+  }
+
+  // [[disk]]: node, then either mass + polar_inertia + diametral_inertia or width +
+  // outer_diameter (+ inner_diameter, density).
+  void ReadDisks(const toml::table& root, RotorSpec& spec, int n) const {
+    const toml::array* disks = OptionalArrayOfTables(root, "disk");
+    if (!disks) return;
+    int k = 0;
+    std::map<int, int> seen;  // node → disk number
+    for (const toml::node& node : *disks) {
+      const std::string key = "disk[" + std::to_string(++k) + "]";
+      const toml::table& t = *node.as_table();
+      CheckKeys(t, key,
+                {"node", "mass", "polar_inertia", "diametral_inertia", "width", "inner_diameter",
+                 "outer_diameter", "density"});
+      const int at = Node(t, key, n);
+      if (auto [it, fresh] = seen.emplace(at, k); !fresh) {
+        Fail(*t.get("node"), key + ".node",
+             "one disk per node (disk[" + std::to_string(it->second) + "] is on node " +
+                 std::to_string(at) + " already), got " + std::to_string(at));
+      }
+      const bool by_mass = t.get("mass") || t.get("polar_inertia") || t.get("diametral_inertia");
+      const bool by_geometry =
+          t.get("width") || t.get("inner_diameter") || t.get("outer_diameter") || t.get("density");
+      if (by_mass && by_geometry) {
+        Fail(t, key,
+             "give either mass, polar_inertia, diametral_inertia or the geometry width, "
+             "outer_diameter [, inner_diameter, density], not both, got both");
+      }
+      if (!by_mass && !by_geometry) {
+        Fail(t, key,
+             "needs mass, polar_inertia, diametral_inertia or width, outer_diameter, got none");
+      }
+      DiskSpec d;
+      if (by_mass) {
+        d.node = at;
+        d.mass = Positive(t, key, "mass", true);
+        d.polar_inertia = NonNegative(t, key, "polar_inertia", true);
+        d.diametral_inertia = NonNegative(t, key, "diametral_inertia", true);
+        if (d.diametral_inertia < 0.5 * d.polar_inertia * (1.0 - 1e-12)) {
+          std::ostringstream os;
+          os << "must be >= polar_inertia / 2 = " << 0.5 * d.polar_inertia
+             << " (a rigid body of revolution has I_d = I_p/2 + integral of x^2 dm), got "
+             << d.diametral_inertia;
+          Fail(*t.get("diametral_inertia"), key + ".diametral_inertia", os.str());
+        }
+      } else {
+        const double width = Positive(t, key, "width", true);
+        const double outer = Positive(t, key, "outer_diameter", true);
+        const double inner = NonNegative(t, key, "inner_diameter", false);
+        if (inner >= outer) {
+          std::ostringstream os;
+          os << "must be below outer_diameter = " << outer << ", got " << inner;
+          Fail(*t.get("inner_diameter"), key + ".inner_diameter", os.str());
+        }
+        const double rho = t.get("density") ? Positive(t, key, "density", true) : spec.density;
+        d = DiskFromGeometry(at, width, inner, outer, rho);
+      }
+      spec.disks.push_back(d);
+    }
+  }
+
+  // [[support]]: node, k_h, k_v (> 0), optional c_h, c_v (>= 0) and cross terms (finite).
+  void ReadSupports(const toml::table& root, RotorSpec& spec, int n) const {
+    const toml::array* supports = OptionalArrayOfTables(root, "support");
+    if (!supports) return;
+    int k = 0;
+    std::map<int, int> seen;
+    for (const toml::node& node : *supports) {
+      const std::string key = "support[" + std::to_string(++k) + "]";
+      const toml::table& t = *node.as_table();
+      CheckKeys(t, key, {"node", "k_h", "k_v", "c_h", "c_v", "k_hv", "k_vh", "c_hv", "c_vh"});
+      SupportSpec s;
+      s.node = Node(t, key, n);
+      if (auto [it, fresh] = seen.emplace(s.node, k); !fresh) {
+        Fail(*t.get("node"), key + ".node",
+             "one support per node (support[" + std::to_string(it->second) + "] is on node " +
+                 std::to_string(s.node) + " already), got " + std::to_string(s.node));
+      }
+      s.k_h = Positive(t, key, "k_h", true);
+      s.k_v = Positive(t, key, "k_v", true);
+      s.c_h = NonNegative(t, key, "c_h", false);
+      s.c_v = NonNegative(t, key, "c_v", false);
+      s.k_hv = Number(t, key, "k_hv", false);
+      s.k_vh = Number(t, key, "k_vh", false);
+      s.c_hv = Number(t, key, "c_hv", false);
+      s.c_vh = Number(t, key, "c_vh", false);
+      const double cs = 0.5 * (s.c_hv + s.c_vh);
+      if (s.c_h * s.c_v < cs * cs) {
+        const toml::node* at = t.get("c_hv") ? t.get("c_hv") : t.get("c_vh");
+        std::ostringstream os;
+        os << "support damping must dissipate: c_h c_v >= ((c_hv + c_vh)/2)^2 = " << cs * cs
+           << " (N s/m)^2, got c_h c_v = " << s.c_h * s.c_v;
+        Fail(*at, Join(key, t.get("c_hv") ? "c_hv" : "c_vh"), os.str());
+      }
+      spec.supports.push_back(s);
+    }
+  }
+
+  // Required 1-based node number of the chain.
+  int Node(const toml::table& t, const std::string& prefix, int n) const {
+    const std::string full = Join(prefix, "node");
+    const toml::node* node = t.get("node");
+    if (!node) Fail(t, full, "required key is missing");
+    const int at = Integer(*node, full);
+    if (at < 1 || at > n) {
+      Fail(*node, full,
+           "node must exist (valid: 1.." + std::to_string(n) + "), got " + std::to_string(at));
+    }
+    return at;
+  }
+
+  double NonNegative(const toml::table& t, const std::string& prefix, const char* key,
+                     bool required) const {
+    const double v = Number(t, prefix, key, required);
+    const toml::node* node = t.get(key);
+    if (node && v < 0.0) {
+      std::ostringstream os;
+      os << "must be >= 0, got " << v;
+      Fail(*node, Join(prefix, key), os.str());
+    }
+    return v;
   }
 
   std::string source_;

@@ -1,17 +1,16 @@
-// Campbell diagram of the full model (SPEC §2.2, §2.5): eigenvalues of A(p) = A0 + p·A1 for
+// Campbell diagram of the full model (docs/rotors.md): eigenvalues of A(p) = A0 + p·A1 for
 // speeds p ∈ [0, pmax], each mode labelled by its whirl direction.
 //
-// Whirl direction. For an eigenpair (λ = σ + jω, ω > 0, x = [q_h; q_v; …]) the position parts
-// give h(t) = Re(φ_h e^{λt}), v(t) = Re(φ_v e^{λt}), and
-//   whirl_hv = −2 Σ Im(conj(φ_h,i) φ_v,i) / Σ (|φ_h,i|² + |φ_v,i|²) ∈ [−1, 1]
-// (sum over all DOFs of the plane) is +1 for a circular whirl turning from h towards v
+// Whirl direction: as in gyrosyn/model/modal_analysis.h (MeasureWhirl), judged by the orbit of the
+// mode's displacement at the node of largest amplitude (slopes when it has no displacement):
+//   whirl_hv = −2 Im(conj(a) b) / (|a|² + |b|²) ∈ [−1, 1]
+// with a, b the h and v amplitudes there: +1 for a circular whirl turning from h towards v
 // (φ_v = −j φ_h, i.e. v(t) = h(t − π/(2ω))), −1 for one turning from v towards h, 0 for a planar
 // mode. FORWARD means co-rotating with the spin. With G(p) = p·[[0, −Jp], [Jp, 0]] of eq. (1)
 // acting on slope DOFs (θ = dw/dx in both planes, identical beam matrices), the spin turns from
 // v towards h: a free disk's nutation ω = p Jp/Jd and every rising Campbell branch have
-// whirl_hv = −1. So forward ⇔ whirl_hv < 0 here (`spin_hv` below). NOTE: SPEC §2.2's sentence
-// "forward whirl turns from h towards v" contradicts its own G(p) sign; the raw whirl_hv is
-// reported so either reading can be applied.
+// whirl_hv = −1, so forward ⇔ whirl_hv < 0 (`spin_hv` = −1 below). The same labels appear in
+// `gyrosyn model`'s modes_at_speed and critical speeds.
 #pragma once
 
 #include <complex>
@@ -39,6 +38,7 @@ struct CampbellMode {
   double frequency = 0.0;           ///< Im λ ≥ 0, rad/s
   double damping_ratio = 0.0;       ///< −Re λ / |λ|
   double whirl_hv = 0.0;            ///< see header comment; +1 = circular h → v
+  int whirl_node = -1;              ///< 0-based node whose orbit was judged
   WhirlKind kind = WhirlKind::kPlanar;
 };
 
@@ -46,7 +46,8 @@ struct CampbellOptions {
   int speeds = 51;                ///< number of speeds, equally spaced in [0, pmax] inclusive
   double whirl_threshold = 0.05;  ///< |whirl_hv| below this → planar
   double max_frequency = 0.0;     ///< rad/s; keep modes with Im λ ≤ this (0 = all)
-  /// Spin direction in the (h, v) plane: −1 = v → h (the sign implied by G(p) of SPEC eq. (1)).
+  /// Spin direction in the (h, v) plane: −1 = v → h (the sign implied by G(p) = p·[[0, −Jp], [Jp,
+  /// 0]]).
   int spin_hv = -1;
   bool IsValid(std::string* error) const;
 };
@@ -71,8 +72,17 @@ CampbellMode ClassifyMode(std::complex<double> eigenvalue, const Eigen::VectorXc
 std::vector<std::string> CampbellCsvHeader();
 std::vector<std::vector<double>> CampbellCsvRows(const CampbellDiagram& diagram);
 
+/// A point marked on the Campbell plot: a critical speed (p, ω) with its excitation order.
+struct CampbellMarker {
+  double speed = 0.0, frequency = 0.0;
+  int order = 1;
+};
+
 /// Gnuplot script for the diagram read from `csv_path`: ω vs p, forward/backward/planar/unstable
-/// in different colours, the 1× synchronous line ω = p.
-std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, double max_frequency);
+/// in different colours, the excitation lines ω = k·p for every order in `orders` (1× always) and
+/// the critical speeds in `critical` marked.
+std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, double max_frequency,
+                                  const std::vector<CampbellMarker>& critical = {},
+                                  const std::vector<int>& orders = {1});
 
 }  // namespace gyrosyn::model

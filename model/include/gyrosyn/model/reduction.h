@@ -1,7 +1,10 @@
-// Speed-independent reduction (SPEC §4): split the rotor into horizontal and vertical planes
-// without gyro terms, reduce each plane, reconnect the gyro links exactly:
-//   A0 = blkdiag(A_h, A_v),  A1 = [[0, B_w,h Jp C_z,v], [−B_w,v Jp C_z,h, 0]].
+// Speed-independent reduction (docs/model.md): split the rotor into horizontal and vertical planes
+// without gyro terms (and without the supports' cross coupling), reduce each plane, reconnect the
+// gyro links and the cross-coupled supports exactly:
+//   A0 = [[A_h, −B_w,h (Khv C_d,v + Chv C_z,v)], [−B_w,v (Kvh C_d,h + Cvh C_z,h), A_v]],
+//   A1 = [[0, B_w,h Jp C_z,v], [−B_w,v Jp C_z,h, 0]].
 // The conventional comparator reduces the full model at one fixed speed instead.
+// Every entry point refuses a rotor without magnetic bearings (std::invalid_argument).
 #pragma once
 
 #include <string>
@@ -19,13 +22,14 @@ std::string ToString(ReductionMethod method);
 ReductionMethod ParseReductionMethod(const std::string& name);
 
 /// One plane without gyro terms, as an LTI system with the gyro channel kept:
-///   ẋ = A x + Bu u + Bw w,  y = Cy x (sensors),  z = Cz x (DOF velocities q̇), yv = Cyv x.
+///   ẋ = A x + Bu u + Bw w,  y = Cy x (sensors),  z = Cz x (DOF velocities q̇),
+///   zd = Cd x (DOF displacements q), yv = Cyv x.
 struct PlaneModel {
-  Eigen::MatrixXd A, Bu, Bw, Cy, Cz, Cyv;
+  Eigen::MatrixXd A, Bu, Bw, Cy, Cz, Cyv, Cd;
   Eigen::VectorXd omega2;  ///< modal reduction only: retained ω_i² (ascending; < 0 unstable)
 };
 
-/// Per-plane modal model (all 2n modes) of SPEC §4; `plane` 0 = horizontal, 1 = vertical.
+/// Per-plane modal model (docs/model.md); `plane` 0 = horizontal, 1 = vertical.
 PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes);
 
 /// Reduced LPV plant with `modes_per_plane` = r per plane (order 2r per plane, 4r in total).
