@@ -75,6 +75,40 @@ CampbellMode ClassifyMode(std::complex<double> eigenvalue, const Eigen::VectorXc
   return mode;
 }
 
+namespace {
+
+// Eigenpairs of A by shift-invert, eig((A − σI)⁻¹) with σ = −1 s⁻¹ (as ModesAtSpeed): the low
+// modes stay accurate to rounding when stiff supports or tiny masses make ‖A‖ huge. Falls back
+// to the direct eigensolver if A − σI is singular. Returns false when the solver fails.
+bool ShiftInvertEigen(const Eigen::MatrixXd& A, Eigen::VectorXcd* values,
+                      Eigen::MatrixXcd* vectors) {
+  constexpr double kSigma = -1.0;
+  Eigen::MatrixXd shifted = A;
+  shifted.diagonal().array() -= kSigma;
+  const Eigen::MatrixXd inverse = Eigen::PartialPivLU<Eigen::MatrixXd>(shifted).inverse();
+  if (!inverse.allFinite()) {
+    Eigen::EigenSolver<Eigen::MatrixXd> eig(A, true);
+    if (eig.info() != Eigen::Success) return false;
+    *values = eig.eigenvalues();
+    *vectors = eig.eigenvectors();
+    return true;
+  }
+  Eigen::EigenSolver<Eigen::MatrixXd> eig(inverse, true);
+  if (eig.info() != Eigen::Success) return false;
+  std::vector<int> keep;
+  for (int i = 0; i < eig.eigenvalues().size(); ++i)
+    if (std::abs(eig.eigenvalues()[i]) > 0.0) keep.push_back(i);
+  values->resize(static_cast<int>(keep.size()));
+  vectors->resize(A.rows(), static_cast<int>(keep.size()));
+  for (size_t j = 0; j < keep.size(); ++j) {
+    (*values)[j] = kSigma + 1.0 / eig.eigenvalues()[keep[j]];
+    vectors->col(j) = eig.eigenvectors().col(keep[j]);
+  }
+  return true;
+}
+
+}  // namespace
+
 CampbellDiagram ComputeCampbell(const LpvPlant& full, const CampbellOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument("Campbell diagram: " + error);
@@ -100,14 +134,16 @@ CampbellDiagram ComputeCampbell(const LpvPlant& full, const CampbellOptions& opt
     const double p = count == 1 ? 0.0 : full.pmax * k / (count - 1);
     diagram.speeds.push_back(p);
     std::vector<CampbellMode> modes;
-    auto add = [&](const Eigen::EigenSolver<Eigen::MatrixXd>& eig, const std::vector<int>& states) {
-      if (eig.info() != Eigen::Success) return;
-      for (int i = 0; i < eig.eigenvalues().size(); ++i) {
-        const std::complex<double> lambda = eig.eigenvalues()[i];
+    auto add = [&](const Eigen::MatrixXd& a, const std::vector<int>& states) {
+      Eigen::VectorXcd values;
+      Eigen::MatrixXcd vectors;
+      if (!ShiftInvertEigen(a, &values, &vectors)) return;
+      for (int i = 0; i < values.size(); ++i) {
+        const std::complex<double> lambda = values[i];
         if (lambda.imag() < 0.0) continue;  // one of each conjugate pair
         if (options.max_frequency > 0.0 && lambda.imag() > options.max_frequency) continue;
         Eigen::VectorXcd x = Eigen::VectorXcd::Zero(nx);
-        for (size_t r = 0; r < states.size(); ++r) x[states[r]] = eig.eigenvectors()(r, i);
+        for (size_t r = 0; r < states.size(); ++r) x[states[r]] = vectors(r, i);
         modes.push_back(ClassifyMode(lambda, x, options));
       }
     };
@@ -122,12 +158,12 @@ CampbellDiagram ComputeCampbell(const LpvPlant& full, const CampbellOptions& opt
         Eigen::MatrixXd sub(states.size(), states.size());
         for (size_t r = 0; r < states.size(); ++r)
           for (size_t c = 0; c < states.size(); ++c) sub(r, c) = A(states[r], states[c]);
-        add(Eigen::EigenSolver<Eigen::MatrixXd>(sub, true), states);
+        add(sub, states);
       }
     } else {
       std::vector<int> all(nx);
       for (int i = 0; i < nx; ++i) all[i] = i;
-      add(Eigen::EigenSolver<Eigen::MatrixXd>(A, true), all);
+      add(A, all);
     }
     std::sort(modes.begin(), modes.end(), [](const CampbellMode& a, const CampbellMode& b) {
       if (a.frequency != b.frequency) return a.frequency < b.frequency;

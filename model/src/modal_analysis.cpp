@@ -26,13 +26,30 @@ using cd = std::complex<double>;
 
 // Relative size below which a mode's displacements count as absent (slopes judged instead).
 constexpr double kNoDisplacement = 1e-12;
-// Shift of the shift-invert eigensolvers (1/s) and the |λ| (1/s) below which an eigenvalue is a
-// rigid-body zero of a free rotor. No physical rotor mode is slower than 1e-5 rad/s; the zeros
-// come out of the shifted problem at ~1e-8 s⁻¹ (√eps for the Jordan blocks of free rigid modes).
+// Shift of the shift-invert eigensolvers (1/s), below every physical rotor mode, and the smallest
+// rigid-body threshold (1/s, see RigidBodyThreshold).
 constexpr double kShift = -1.0;
 constexpr double kRigidBody = 1e-5;
 
-// First flexible free–free frequency (rad/s), the scale for shifts and rigid-body thresholds.
+// |λ| (1/s) below which an eigenvalue is a rigid-body zero of a free rotor, 0 when the rotor
+// cannot have any: supports or AMBs on two or more nodes restrain both rigid-body motions of each
+// plane. Otherwise the stiffness matrix, assembled from element matrices with entries ~EI/L³,
+// has its rigid-body null space only to rounding, and the "zeros" come out at ~√(eps ‖K‖/m): the
+// two lowest free–free modes of (K0, M) (the rigid translation and tilt) show that noise level;
+// 100 times it, or kRigidBody, whichever is larger.
+double RigidBodyThreshold(const RotorModel& rotor) {
+  std::vector<int> restrained = rotor.spec.bearing_elements;
+  for (const SupportSpec& s : rotor.spec.supports) restrained.push_back(s.node);
+  std::sort(restrained.begin(), restrained.end());
+  restrained.erase(std::unique(restrained.begin(), restrained.end()), restrained.end());
+  if (restrained.size() >= 2) return 0.0;
+  const Eigen::VectorXd& f = rotor.free_free;
+  double noise = 0.0;
+  for (int i = 0; i < std::min<int>(2, f.size()); ++i) noise = std::max(noise, f[i]);
+  return std::max(kRigidBody, 100.0 * noise);
+}
+
+// First flexible free–free frequency (rad/s), the scale of the critical-speed map's default range.
 double ReferenceFrequency(const RotorModel& rotor) {
   const Eigen::VectorXd& f = rotor.free_free;
   const double top = f.size() ? f.maxCoeff() : 0.0;
@@ -337,9 +354,9 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
     throw std::invalid_argument(os.str());
   }
   // Shift σ = −1 s⁻¹: below every physical rotor mode, away from the rigid-body zeros of a free
-  // rotor (which shift-invert then resolves to ~1e-8 s⁻¹; dropped below kRigidBody).
+  // rotor (dropped below RigidBodyThreshold).
   const double sigma = kShift;
-  const double rigid = kRigidBody;
+  const double rigid = RigidBodyThreshold(rotor);
   const int states = 8 * rotor.nodes;
 
   // Eigenpairs, then the modes: one per conjugate pair, rigid-body zeros dropped, ascending |λ|.
@@ -348,7 +365,7 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
     for (int j = 0; j < e.values.size(); ++j) {
       const cd lambda = e.values[j];
       const double mag = std::abs(lambda);
-      if (mag < rigid) continue;
+      if (mag < rigid || mag == 0.0) continue;
       const bool real = std::abs(lambda.imag()) <= 1e-12 * mag;
       if (!real && lambda.imag() < 0.0) continue;
       RotorMode m;
@@ -392,8 +409,9 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
     const SecondOrder so = BuildSecondOrder(rotor, part);
     const int part_states = 2 * so.dofs;
     const bool dense =
-        rotor.nodes <= kDenseModalNodes &&
-        (states <= kDenseModalStates || 4 * nev_for(first_count, part_states) > part_states);
+        options.solver == ModalSolver::kDense ||
+        (options.solver == ModalSolver::kAuto && rotor.nodes <= kDenseModalNodes &&
+         (states <= kDenseModalStates || 4 * nev_for(first_count, part_states) > part_states));
     std::vector<RotorMode> found;
     if (dense) {
       found = collect(solve(so, true, 0));
@@ -408,7 +426,9 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
                                 : static_cast<int>(found.size()) >= options.count;
         if (enough) break;
         if (4 * nev_for(2 * count, part_states) > part_states) {
-          if (rotor.nodes <= kDenseModalNodes) found = collect(solve(so, true, 0));
+          if (rotor.nodes <= kDenseModalNodes && options.solver == ModalSolver::kAuto) {
+            found = collect(solve(so, true, 0));
+          }
           break;
         }
         count *= 2;

@@ -67,16 +67,21 @@ struct RotorMode {
   Eigen::VectorXcd shape_h, shape_v;
 };
 
+/// Eigensolver of ModesAtSpeed: automatic (see the file comment), or forced.
+enum class ModalSolver { kAuto, kDense, kArnoldi };
+
 struct ModesAtSpeedOptions {
   int count = 12;                 ///< lowest modes (by |λ|) returned
   double max_frequency = 0.0;     ///< > 0: instead return every mode with |λ| ≤ this
   double whirl_threshold = 0.05;  ///< |whirl_hv| below this → planar
   bool shapes = true;             ///< fill shape_h / shape_v
+  ModalSolver solver = ModalSolver::kAuto;
   bool IsValid(std::string* error) const;
 };
 
-/// Modes of the full model frozen at speed p (rad/s), ascending |λ|, rigid-body zeros of a free
-/// rotor (|λ| below 1e-6 of the first flexible free–free frequency) excluded. Throws
+/// Modes of the full model frozen at speed p (rad/s), ascending |λ|. Rigid-body zeros of a free
+/// rotor (fewer than two nodes carry supports or AMBs) are excluded: |λ| below 100 times the
+/// rounding level shown by the two rigid free–free modes of (K0, M), at least 1e-5 s⁻¹. Throws
 /// std::invalid_argument for bad options or p, std::runtime_error when the eigensolver fails.
 std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
                                     const ModesAtSpeedOptions& options = {});
