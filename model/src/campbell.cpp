@@ -1,5 +1,6 @@
 #include "gyrosyn/model/campbell.h"
 
+#include "dense_eigen.h"
 #include "gyrosyn/model/modal_analysis.h"
 
 #include <algorithm>
@@ -77,34 +78,13 @@ CampbellMode ClassifyMode(std::complex<double> eigenvalue, const Eigen::VectorXc
 
 namespace {
 
-// Eigenpairs of A by shift-invert, eig((A − σI)⁻¹) with σ = −1 s⁻¹ (as ModesAtSpeed): the low
-// modes stay accurate to rounding when stiff supports or tiny masses make ‖A‖ huge. Falls back
-// to the direct eigensolver if A − σI is singular. Returns false when the solver fails.
+// Eigenpairs of A by shift-invert with σ = −1 s⁻¹ (as ModesAtSpeed), so the low modes stay
+// accurate to rounding when stiff supports or tiny masses make ‖A‖ huge; the direct solver if
+// A − σI is singular. False when the solver fails.
 bool ShiftInvertEigen(const Eigen::MatrixXd& A, Eigen::VectorXcd* values,
                       Eigen::MatrixXcd* vectors) {
-  constexpr double kSigma = -1.0;
-  Eigen::MatrixXd shifted = A;
-  shifted.diagonal().array() -= kSigma;
-  const Eigen::MatrixXd inverse = Eigen::PartialPivLU<Eigen::MatrixXd>(shifted).inverse();
-  if (!inverse.allFinite()) {
-    Eigen::EigenSolver<Eigen::MatrixXd> eig(A, true);
-    if (eig.info() != Eigen::Success) return false;
-    *values = eig.eigenvalues();
-    *vectors = eig.eigenvectors();
-    return true;
-  }
-  Eigen::EigenSolver<Eigen::MatrixXd> eig(inverse, true);
-  if (eig.info() != Eigen::Success) return false;
-  std::vector<int> keep;
-  for (int i = 0; i < eig.eigenvalues().size(); ++i)
-    if (std::abs(eig.eigenvalues()[i]) > 0.0) keep.push_back(i);
-  values->resize(static_cast<int>(keep.size()));
-  vectors->resize(A.rows(), static_cast<int>(keep.size()));
-  for (size_t j = 0; j < keep.size(); ++j) {
-    (*values)[j] = kSigma + 1.0 / eig.eigenvalues()[keep[j]];
-    vectors->col(j) = eig.eigenvectors().col(keep[j]);
-  }
-  return true;
+  return internal::ShiftInvertEigenpairs(A, -1.0, values, vectors) ||
+         internal::DenseEigenpairs(A, values, vectors);
 }
 
 }  // namespace

@@ -15,7 +15,7 @@
 #include <Spectra/GenEigsSolver.h>
 #include <Eigen/SparseLU>
 
-#include "gyrosyn/model/lpv_plant.h"
+#include "dense_eigen.h"
 
 namespace gyrosyn::model {
 namespace {
@@ -200,32 +200,17 @@ Eigenpairs DenseEigenpairs(const RotorModel& rotor, const SecondOrder& so, doubl
   if (mass.info() != Eigen::Success) {
     throw std::runtime_error(rotor.spec.source + ": mass matrix is not positive definite");
   }
-  Eigen::MatrixXd shifted = Eigen::MatrixXd::Zero(nx, nx);
-  shifted.topRightCorner(n, n).setIdentity();
-  shifted.bottomLeftCorner(n, n) = -mass.solve(Eigen::MatrixXd(so.K2));
-  shifted.bottomRightCorner(n, n) = -mass.solve(C);
-  shifted.diagonal().array() -= sigma;
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu(shifted);
-  const Eigen::MatrixXd inverse = lu.inverse();
-  if (!inverse.allFinite()) {
-    throw std::runtime_error(rotor.spec.source + ": modes at p = " + std::to_string(p) +
-                             " rad/s: A(p) - sigma I is singular");
-  }
-  Eigen::EigenSolver<Eigen::MatrixXd> eig(inverse, true);
-  if (eig.info() != Eigen::Success) {
-    throw std::runtime_error(rotor.spec.source +
-                             ": dense eigensolver failed at p = " + std::to_string(p) + " rad/s");
-  }
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nx, nx);
+  A.topRightCorner(n, n).setIdentity();
+  A.bottomLeftCorner(n, n) = -mass.solve(Eigen::MatrixXd(so.K2));
+  A.bottomRightCorner(n, n) = -mass.solve(C);
   Eigenpairs out;
-  std::vector<int> keep;
-  for (int i = 0; i < nx; ++i)
-    if (std::abs(eig.eigenvalues()[i]) > 0.0) keep.push_back(i);
-  out.values.resize(static_cast<int>(keep.size()));
-  out.vectors.resize(n, static_cast<int>(keep.size()));
-  for (size_t j = 0; j < keep.size(); ++j) {
-    out.values[j] = sigma + 1.0 / eig.eigenvalues()[keep[j]];
-    out.vectors.col(j) = eig.eigenvectors().col(keep[j]).head(n);
+  Eigen::MatrixXcd vectors;
+  if (!internal::ShiftInvertEigenpairs(A, sigma, &out.values, &vectors)) {
+    throw std::runtime_error(rotor.spec.source + ": dense eigensolver failed at p = " +
+                             std::to_string(p) + " rad/s (A(p) - sigma I singular?)");
   }
+  out.vectors = vectors.topRows(n);
   return out;
 }
 
