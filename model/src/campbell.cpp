@@ -196,7 +196,8 @@ std::string CampbellGnuplotScript(const std::string& csv_path, double pmax, doub
   if (max_frequency > 0.0) gp << "set yrange [0:" << max_frequency << "]\n";
   if (!critical.empty()) {
     gp << "$critical << EOD\n";
-    for (const CampbellMarker& c : critical) gp << c.speed << " " << c.frequency << "\n";
+    for (const CampbellMarker& c : critical)
+      gp << c.speed << "," << c.frequency << "\n";  // CSV separator
     gp << "EOD\n";
   }
   const std::string file = "'" + csv_path + "' skip 1";

@@ -620,18 +620,22 @@ CriticalSpeedMap ComputeCriticalSpeedMap(const RotorModel& rotor,
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument("critical-speed map: " + error);
   CriticalSpeedMap map;
-  double actual = 0.0;
-  for (const SupportSpec& s : rotor.spec.supports) {
-    map.nodes.push_back(s.node);
-    actual += 0.5 * (s.k_h + s.k_v);
+  if (rotor.has_magnetic_bearings()) {
+    map.nodes = rotor.spec.bearing_elements;  // the AMBs are the bearings
+  } else {
+    double actual = 0.0;
+    for (const SupportSpec& s : rotor.spec.supports) {
+      map.nodes.push_back(s.node);
+      actual += 0.5 * (s.k_h + s.k_v);
+    }
+    if (!map.nodes.empty()) map.actual_stiffness = actual / map.nodes.size();
   }
-  if (map.nodes.empty()) map.nodes = rotor.spec.bearing_elements;
   std::sort(map.nodes.begin(), map.nodes.end());
-  map.actual_stiffness = rotor.spec.supports.empty() ? 0.0 : actual / map.nodes.size();
   if (map.nodes.size() < 2) {
     throw std::invalid_argument(
         rotor.spec.source +
-        ": critical-speed map: needs at least two support (or AMB) nodes to carry the springs, "
+        ": critical-speed map: needs at least two AMB (or, without AMBs, support) nodes to carry "
+        "the springs, "
         "got " +
         std::to_string(map.nodes.size()));
   }

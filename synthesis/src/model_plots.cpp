@@ -18,10 +18,10 @@ std::string Quoted(const std::string& s) {
   return out + "'";
 }
 
-// A data block "NAME << EOD / x y / EOD" of points on the axis (y = 0).
+// A data block "NAME << EOD / x,0 / EOD" of points on the axis (comma separated, as the CSV).
 void AxisBlock(std::ostringstream& gp, const std::string& name, const std::vector<double>& x) {
   gp << "$" << name << " << EOD\n";
-  for (double v : x) gp << v << " 0\n";
+  for (double v : x) gp << v << ",0\n";  // the datafile separator is a comma
   gp << "EOD\n";
 }
 
@@ -87,7 +87,7 @@ std::string ModeShapeGnuplotScript(const std::string& csv_path, const model::Rot
                  return s.str();
                }() +
                " rad/s (signed orbit semi-major axis)")
-     << "\n"
+     << " noenhanced\n"
      << "set xlabel 'axial position x [m]'\n"
      << "set ylabel 'normalised amplitude'\n"
      << "set grid\nset key outside right top\n"
@@ -112,7 +112,7 @@ std::string ModeShapeGnuplotScript(const std::string& csv_path, const model::Rot
     std::ostringstream title, clause;
     title.precision(5);
     title << k + 1 << ": " << m.frequency << " rad/s, " << model::ToString(m.whirl);
-    if (m.damping_ratio < 0.0) title << ", unstable";
+    if (m.damping_ratio < -1e-9) title << ", unstable";
     clause << file << " using 1:" << 2 + 5 * k << " with linespoints lw 2 pt 7 ps 0.4 lc rgb '"
            << colours[k % 8] << "' title " << Quoted(title.str());
     clauses.push_back(clause.str());

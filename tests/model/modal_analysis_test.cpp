@@ -232,7 +232,7 @@ TEST(CriticalSpeedMapTest, DiskOnAMasslessShaftClosedForm) {
       EXPECT_NEAR(map.speeds[i][n] / expected[n], 1.0, 1e-6) << "k = " << k << " n = " << n;
     }
   }
-  // The map varies the AMB nodes when there are no supports, and refuses a single node.
+  // On a rotor with AMBs the springs replace the AMBs; a single node is refused.
   const RotorModel amb = AssembleRotor(DefaultRotorSpec());
   EXPECT_EQ(ComputeCriticalSpeedMap(amb).nodes, (std::vector<int>{1, 3}));
   EXPECT_EQ(ComputeCriticalSpeedMap(amb).actual_stiffness, 0.0);

@@ -237,7 +237,7 @@ TEST(ModelAnalysisCliTest, ShippedAmbCompressorRotor) {
   const fs::path dir = TempDir("compressor");
   const RunResult r =
       RunCli("model --json --rotor " + kRotors + "amb_compressor.toml --speeds 21 --mode-shapes " +
-             (dir / "shapes.png").string());
+             (dir / "shapes.png").string() + " --critical-speed-map " + (dir / "map.png").string());
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["nodes"], 40);
@@ -252,6 +252,8 @@ TEST(ModelAnalysisCliTest, ShippedAmbCompressorRotor) {
   EXPECT_EQ(j["critical_speeds"].size(), 0u);
   EXPECT_EQ(j["pmax"].get<double>(), 3141.6);
   ASSERT_TRUE(fs::exists(dir / "shapes.csv"));
+  ASSERT_TRUE(fs::exists(dir / "map.csv"));
+  EXPECT_EQ(j["critical_speed_map"]["nodes"], nlohmann::json({8, 32}));  // springs at the AMBs
   fs::remove_all(dir);
 }
 
@@ -327,7 +329,7 @@ TEST(ModelAnalysisCliTest, BadFlagsExitTwo) {
   const RunResult r = RunCli("model --rotor " + WriteRotor(dir, "one.toml", single).string() +
                              " --critical-speed-map " + (dir / "m.png").string());
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("at least two support"));
+  EXPECT_THAT(r.output, HasSubstr("at least two AMB (or, without AMBs, support) nodes"));
   EXPECT_FALSE(fs::exists(dir / "m.csv"));
   fs::remove_all(dir);
 }

@@ -120,10 +120,11 @@ struct CriticalSpeedOptions {
 std::vector<CriticalSpeed> ComputeCriticalSpeeds(const RotorModel& rotor,
                                                  const CriticalSpeedOptions& options = {});
 
-/// Undamped critical-speed map: the rotor's passive supports (or, with none, its AMB nodes)
-/// replaced by isotropic springs of stiffness k (no damping, no cross coupling, AMB negative
-/// stiffness and control absent), and for each k the forward synchronous critical speeds, i.e.
-/// ω = p with forward circular whirl: K(k) φ = p² (M − Jp) φ, K(k) = K0 + k Σ_j e_j e_jᵀ.
+/// Undamped critical-speed map: the rotor's bearings — its AMBs, or without AMBs its passive
+/// supports — replaced by isotropic springs of stiffness k; everything else that is not shaft or
+/// disk is left out (other supports, damping, cross coupling, AMB negative stiffness, control).
+/// For each k the forward synchronous critical speeds, i.e. ω = p with forward circular whirl:
+///   K(k) φ = p² (M − Jp) φ,  K(k) = K0 + k Σ_j e_j e_jᵀ.
 struct CriticalSpeedMapOptions {
   double k_min = 0.0, k_max = 0.0;  ///< N/m; 0 = automatic: [1e-3, 1e3]·m ω₁² (ω₁ first
                                     ///< flexible free–free frequency, m the rotor mass)
@@ -135,7 +136,7 @@ struct CriticalSpeedMap {
   std::vector<int> nodes;                   ///< 1-based nodes whose stiffness is varied
   std::vector<double> stiffness;            ///< N/m, ascending
   std::vector<std::vector<double>> speeds;  ///< per stiffness: ascending critical speeds, rad/s
-  /// Mean direct stiffness (k_h + k_v)/2 of the rotor's supports at those nodes (0 without).
+  /// Mean direct stiffness (k_h + k_v)/2 of the supports at those nodes (0 for AMB nodes).
   double actual_stiffness = 0.0;
 };
 /// Throws std::invalid_argument when fewer than two nodes can carry the springs, for bad options,
