@@ -7,7 +7,7 @@
 
 namespace gyrosyn::model::internal {
 
-/// Standard gravity used for the vertical steady current (SPEC §2.3), m/s².
+/// Standard gravity used for the vertical steady current (docs/rotors.md), m/s².
 inline constexpr double kGravity = 9.81;
 
 /// Number of FE nodes of a spec: the lumped elements, then each shaft segment adds `elements`
@@ -17,7 +17,7 @@ int NodeCount(const RotorSpec& spec);
 /// Total rotor mass (lumped elements + distributed segments), kg.
 double TotalMass(const RotorSpec& spec);
 
-/// AMB linearisation of SPEC §2.3 for a rotor of mass `total_mass` (no validation).
+/// AMB linearisation (docs/rotors.md) for a rotor of mass `total_mass` (no validation).
 BearingLinearisation LineariseBearings(const RotorSpec& spec, double total_mass);
 
 /// Checks a spec built in code (the TOML parser checks the same rules with line numbers).

@@ -32,7 +32,7 @@ TEST(CampbellTest, ClassifiesCircularAndPlanarWhirl) {
   // φ_v = −j φ_h: v(t) = h(t − π/(2ω)), turning from h towards v.
   const CampbellMode hv = ClassifyMode(lambda, Vector(1.0, -kJ, lambda));
   EXPECT_NEAR(hv.whirl_hv, 1.0, 1e-15);
-  EXPECT_EQ(hv.kind, WhirlKind::kBackward);  // spin turns v → h under SPEC eq. (1)
+  EXPECT_EQ(hv.kind, WhirlKind::kBackward);  // spin turns v → h under G(p) = p·[[0, −Jp], [Jp, 0]]
   const CampbellMode vh = ClassifyMode(lambda, Vector(2.0, 2.0 * kJ, lambda));
   EXPECT_NEAR(vh.whirl_hv, -1.0, 1e-15);
   EXPECT_EQ(vh.kind, WhirlKind::kForward);

@@ -1,4 +1,4 @@
-// Full FE state-space model (SPEC §2.5): oracle poles, structure of A0/A1/B/C, analytic cases.
+// Full FE state-space model (docs/model.md): oracle poles, structure of A0/A1/B/C, analytic cases.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -67,7 +67,7 @@ TEST(FullModelTest, BlockStructure) {
   EXPECT_EQ(plant.A1.bottomLeftCorner(nq, nq).norm(), 0.0);
   EXPECT_EQ(plant.A1.block(nq, nq, N, N).norm(), 0.0);
   EXPECT_EQ(plant.A1.block(nq + N, nq + N, N, N).norm(), 0.0);
-  // SPEC §2.2: horizontal receives +p Jp q̇_v, vertical −p Jp q̇_h; M·A1 is skew-symmetric.
+  // docs/model.md: horizontal receives +p Jp q̇_v, vertical −p Jp q̇_h; M·A1 is skew-symmetric.
   const Eigen::MatrixXd Jp(rotor.Jp);
   EXPECT_LT((plant.A1.block(nq, nq + N, N, N) - Minv * Jp).norm(), 1e-12);
   EXPECT_LT((plant.A1.block(nq + N, nq, N, N) + Minv * Jp).norm(), 1e-12);

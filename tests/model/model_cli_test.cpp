@@ -1,4 +1,4 @@
-// `gyrosyn model`: the JSON contract of SPEC §8, Campbell output files, exit codes.
+// `gyrosyn model`: the JSON contract (docs/cli.md), Campbell output files, exit codes.
 #include <sys/wait.h>
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-// Plane reductions and the LPV plant (SPEC §4) on the MBC500 stand-in (SPEC §3).
+// Plane reductions and the LPV plant (docs/model.md) on the MBC500 stand-in (docs/rotors.md).
 #include "gyrosyn/model/reduction.h"
 
 #include <algorithm>
@@ -29,7 +29,7 @@ const LpvPlant& Full() {
   return full;
 }
 
-// SPEC §3: open-loop unstable poles at p = 0, s⁻¹, descending.
+// docs/rotors.md: open-loop unstable poles at p = 0, s⁻¹, descending.
 constexpr double kUnstablePoles[] = {440.156, 378.013, 249.544, 211.366};
 
 // Largest distance of eigenvalues of `a` to their nearest (unused) eigenvalue of `b`, relative
@@ -105,7 +105,7 @@ TEST(ModalPlaneTest, MassNormalisedModesOfTheAmbStiffness) {
     EXPECT_LT((p.Cy.leftCols(dofs) - rotor.Cq * phi).norm(), 1e-14);
     EXPECT_LT((p.Cyv.rightCols(dofs) - rotor.Cq * phi).norm(), 1e-14);
   }
-  // Unstable rigid-body poles of each plane (SPEC §3): horizontal 378/211, vertical 440/249
+  // Unstable rigid-body poles of each plane (docs/rotors.md): horizontal 378/211, vertical 440/249
   // (kx_v > kx_h). ω² alone is undamped; the plane poles include the projected damping.
   const Eigen::VectorXcd h = Eigenvalues(ModalPlane(rotor, 0, 3).A);
   const Eigen::VectorXcd v = Eigenvalues(ModalPlane(rotor, 1, 3).A);
@@ -175,7 +175,7 @@ TEST(ModalReductionTest, PlantLayoutScalingAndPositionStates) {
     EXPECT_NEAR(red.state_scale(i), std::sqrt(std::abs(h.omega2(i))), 1e-9);
     EXPECT_EQ(red.state_scale(r + i), 1.0);
   }
-  // A1 acts only on velocities (rows and columns of ξ̇), SPEC §5.
+  // A1 acts only on velocities (rows and columns of ξ̇), docs/synthesis.md.
   for (int s : positions) {
     EXPECT_EQ(red.A1.row(s).norm(), 0.0);
     EXPECT_EQ(red.A1.col(s).norm(), 0.0);

@@ -1,4 +1,5 @@
-// Rotor files and FE assembly: SPEC §3 oracles, matrix properties, analytic cases, bad input.
+// Rotor files and FE assembly: docs/rotors.md oracles, matrix properties, analytic cases, bad
+// input.
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -245,7 +246,7 @@ TEST(RotorSpecTest, RejectsBearingOutOfRangeOrDuplicate) {
 }
 
 TEST(RotorSpecTest, RejectsSteadyCurrentAboveBias) {
-  // The heavy rotor with the default bias 0.5 A (SPEC §3): I_v > b.
+  // The heavy rotor with the default bias 0.5 A (docs/rotors.md): I_v > b.
   std::ifstream in(kRotors + "mbc500_heavy.toml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ExpectRejected(Replace(text, "bias_current = 1.0", "bias_current = 0.5"),

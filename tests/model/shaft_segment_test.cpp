@@ -86,7 +86,7 @@ TEST(ShaftSegmentTest, RigidBodyMassAndPolarInertiaAreExact) {
   EXPECT_NEAR(rotor.node_positions[rotor.nodes - 1] - rotor.node_positions[0], kL, 1e-12);
 }
 
-// The lumped model of SPEC §2.1 and the distributed segments describe the same beam: a fine
+// The lumped model (docs/rotors.md) and the distributed segments describe the same beam: a fine
 // chain of lumped slices (radius d/2, massless shaft of diameter d) converges to the same
 // frequencies as the segment mesh.
 TEST(ShaftSegmentTest, LumpedChainAgreesWithSegments) {
