@@ -225,13 +225,17 @@ class ModelCommand : public Command {
     out["critical_speed_search"] = {
         {"max_speed", spec.max_speed}, {"orders", orders}, {"speeds", speeds_}};
 
+    // Everything that can refuse the input (the map needs two spring nodes) is computed before
+    // the first file is written.
+    model::CriticalSpeedMap map;
+    if (!map_path_.empty()) map = model::ComputeCriticalSpeedMap(rotor, map_options);
     if (!campbell_path_.empty()) WriteCampbell(rotor, critical, orders, &out);
     if (!shapes_path_.empty()) {
       std::vector<model::RotorMode> shown = modes_at.front();
       if (static_cast<int>(shown.size()) > shape_modes_) shown.resize(shape_modes_);
       WriteModeShapes(rotor, shown, speeds.front(), &out);
     }
-    if (!map_path_.empty()) WriteCriticalSpeedMap(rotor, map_options, &out);
+    if (!map_path_.empty()) WriteCriticalSpeedMap(rotor, map, map_options.count, &out);
 
     if (json_) {
       std::cout << out.dump(2) << "\n";
@@ -322,21 +326,20 @@ class ModelCommand : public Command {
     (*out)["mode_shapes"] = j;
   }
 
-  void WriteCriticalSpeedMap(const model::RotorModel& rotor,
-                             const model::CriticalSpeedMapOptions& options, nlohmann::json* out) {
-    const model::CriticalSpeedMap map = model::ComputeCriticalSpeedMap(rotor, options);
+  void WriteCriticalSpeedMap(const model::RotorModel& rotor, const model::CriticalSpeedMap& map,
+                             int count, nlohmann::json* out) {
     const std::string csv = synthesis::CsvPathBeside(map_path_);
-    synthesis::WriteCsvAtomic(csv, synthesis::CriticalSpeedMapCsvHeader(options.count),
-                              synthesis::CriticalSpeedMapCsvRows(map, options.count));
+    synthesis::WriteCsvAtomic(csv, synthesis::CriticalSpeedMapCsvHeader(count),
+                              synthesis::CriticalSpeedMapCsvRows(map, count));
     nlohmann::json j = {{"csv", csv},
                         {"nodes", map.nodes},
                         {"stiffness_range", {map.stiffness.front(), map.stiffness.back()}},
                         {"actual_stiffness", map.actual_stiffness},
-                        {"count", options.count}};
+                        {"count", count}};
     std::string error;
     if (synthesis::RenderGnuplotPng(
             map_path_,
-            synthesis::CriticalSpeedMapGnuplotScript(csv, map, options.count, rotor.spec.max_speed),
+            synthesis::CriticalSpeedMapGnuplotScript(csv, map, count, rotor.spec.max_speed),
             &error)) {
       j["png"] = map_path_;
     } else {

@@ -326,11 +326,15 @@ TEST(ModelAnalysisCliTest, BadFlagsExitTwo) {
   single.erase(single.find("[[support]]\nnode = 7"), std::string("[[support]]\nnode = 7\nk_h = "
                                                                  "1.0e6\nk_v = 1.0e6\n")
                                                          .size());
-  const RunResult r = RunCli("model --rotor " + WriteRotor(dir, "one.toml", single).string() +
-                             " --critical-speed-map " + (dir / "m.png").string());
+  const RunResult r =
+      RunCli("model --rotor " + WriteRotor(dir, "one.toml", single).string() +
+             " --critical-speed-map " + (dir / "m.png").string() + " --campbell " +
+             (dir / "c.csv").string() + " --mode-shapes " + (dir / "s.png").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("at least two AMB (or, without AMBs, support) nodes"));
   EXPECT_FALSE(fs::exists(dir / "m.csv"));
+  EXPECT_FALSE(fs::exists(dir / "c.csv"));  // nothing is written when the input is refused
+  EXPECT_FALSE(fs::exists(dir / "s.csv"));
   fs::remove_all(dir);
 }
 
