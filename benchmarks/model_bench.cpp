@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <iomanip>
@@ -52,16 +53,27 @@ std::string Fixed(double v, int digits) {
   return s.str();
 }
 
-// Median wall time (ms) of `repeat` runs of f.
-double MedianMs(int repeat, const std::function<void()>& f) {
-  std::vector<double> t;
+double CpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * t.tv_sec + 1e-6 * t.tv_nsec;
+}
+
+// Median wall time (ms) of `repeat` runs of f; the median process CPU time in *cpu_ms (on a
+// shared machine the CPU time is the figure that does not depend on the other load).
+double MedianMs(int repeat, const std::function<void()>& f, double* cpu_ms = nullptr) {
+  std::vector<double> t, c;
   for (int k = 0; k < repeat; ++k) {
+    const double c0 = CpuMs();
     const auto begin = std::chrono::steady_clock::now();
     f();
     t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin)
                     .count());
+    c.push_back(CpuMs() - c0);
   }
   std::sort(t.begin(), t.end());
+  std::sort(c.begin(), c.end());
+  if (cpu_ms) *cpu_ms = c[c.size() / 2];
   return t[t.size() / 2];
 }
 
@@ -135,25 +147,30 @@ int main(int argc, char** argv) {
      << "lowest 24 modes (by |λ|) of the full gyroscopic model (8(N+1) states) at p = 0 and at "
      << "p_max = 1000 rad/s: sparse LU of K + σ(C + pG) + σ²M and shift-invert Arnoldi above 100 "
      << "nodes. Target: N = 2000 assembled with its lowest 24 modes in ≤ 2 s.\n\n"
-     << "| elements | states | assemble | modes p = 0 | modes p = p_max | assemble + modes | "
-     << "lowest / 24th |λ| at p_max [rad/s] |\n"
+     << "Wall times; the last but one column also gives the process CPU time (the machine may be "
+     << "shared).\n\n"
+     << "| elements | states | assemble | modes p = 0 | modes p = p_max | assemble + modes "
+     << "(wall / CPU) | lowest / 24th |λ| at p_max [rad/s] |\n"
      << "|---|---|---|---|---|---|---|\n";
   std::cout << md.str() << std::flush;
   for (int elements : sizes) {
     const RotorSpec spec = ScaleRotor(elements);
     RotorModel rotor;
-    const double t_asm = MedianMs(repeat, [&] { rotor = AssembleRotor(spec); });
+    double c_asm = 0.0, c1 = 0.0;
+    const double t_asm = MedianMs(
+        repeat, [&] { rotor = AssembleRotor(spec); }, &c_asm);
     ModesAtSpeedOptions options;
     options.count = 24;
     options.shapes = false;
     std::vector<RotorMode> modes;
     const double t0 = MedianMs(repeat, [&] { modes = ModesAtSpeed(rotor, 0.0, options); });
-    const double t1 =
-        MedianMs(repeat, [&] { modes = ModesAtSpeed(rotor, spec.max_speed, options); });
+    const double t1 = MedianMs(
+        repeat, [&] { modes = ModesAtSpeed(rotor, spec.max_speed, options); }, &c1);
     std::ostringstream row;
     row << "| " << elements << " | " << 8 * rotor.nodes << " | " << Fixed(t_asm, 0) << " | "
-        << Fixed(t0, 0) << " | " << Fixed(t1, 0) << " | " << Fixed(t_asm + t1, 0) << " | "
-        << Fixed(modes.front().frequency, 2) << " / " << Fixed(modes.back().frequency, 1) << " |\n";
+        << Fixed(t0, 0) << " | " << Fixed(t1, 0) << " | " << Fixed(t_asm + t1, 0) << " / "
+        << Fixed(c_asm + c1, 0) << " | " << Fixed(modes.front().frequency, 2) << " / "
+        << Fixed(modes.back().frequency, 1) << " |\n";
     std::cout << row.str() << std::flush;
     md << row.str();
   }
