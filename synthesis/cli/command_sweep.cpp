@@ -179,6 +179,7 @@ class SweepCommand : public Command {
     }
     const model::RotorSpec spec = model::LoadRotorSpecOrDefault(base.rotor);
     const model::RotorModel rotor = model::AssembleRotor(spec);
+    model::RequireMagneticBearings(rotor, "gyrosyn sweep");
     for (int r : axes.orders) {
       CheckModesPerPlane(r, rotor.dofs_per_plane,
                          "command line: --orders (rotor '" + spec.name + "')");

@@ -381,12 +381,12 @@ TEST(HostileServiceTest, JobsBeyondTheResourceLimitsAreRefusedAtSubmission) {
   ASSERT_TRUE(server.ok());
   auto c = server.Client();
   auto post = [&](const json& job) { return c->Post("/v1/jobs", job.dump(), "application/json"); };
-  // 100000 elements: refused from the rotor's node count, before anything is assembled.
-  auto r = post(InlineRotorJob(SegmentRotor(100000), 5));
+  // 50000 elements: refused from the rotor's node count, before anything is assembled.
+  auto r = post(InlineRotorJob(SegmentRotor(50000), 5));
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 400);
   EXPECT_THAT(Body(r).value("error", ""),
-              HasSubstr("100001 FE nodes exceed this server's limit of 200 (gyrosyn serve "
+              HasSubstr("50001 FE nodes exceed this server's limit of 200 (gyrosyn serve "
                         "--max-rotor-nodes)"));
   r = post(json{{"synthesis", {{"grid_points", 1001}, {"solver", "fast"}}}});
   ASSERT_TRUE(r);
@@ -440,9 +440,8 @@ TEST(HostileServiceTest, RotorFilesWithCountsThatOverflowExit2) {
   }
 }
 
-// Open: model/src/rotor_spec.cpp counts nodes in an int (3 × 10⁹ elements → "valid:
-// 1..-1294967295"); reworked on the real-rotors branch. Enable once that has merged.
-TEST(HostileServiceTest, DISABLED_RotorNodeCountsDoNotOverflowInMessages) {
+// Node counts beyond int: the message names the range without wrapping around.
+TEST(HostileServiceTest, RotorNodeCountsDoNotOverflowInMessages) {
   TempDir dir;
   std::string text = SegmentRotor(1000000000);
   text +=
