@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 
 #include "gyrosyn/model/rotor.h"
 
@@ -19,6 +20,10 @@ double TotalMass(const RotorSpec& spec);
 
 /// AMB linearisation (docs/rotors.md) for a rotor of mass `total_mass` (no validation).
 BearingLinearisation LineariseBearings(const RotorSpec& spec, double total_mass);
+// The job key and rule an AMB linearisation breaks (not finite, out of any physical range, or a
+// steady current above the bias), or empty strings.
+std::pair<std::string, std::string> BearingLinearisationProblem(const RotorSpec& spec,
+                                                                const BearingLinearisation& lin);
 
 /// Checks a spec built in code (the TOML parser checks the same rules with line numbers).
 /// Throws std::invalid_argument "SOURCE: key 'K': rule".

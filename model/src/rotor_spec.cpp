@@ -14,6 +14,7 @@
 
 #include <toml++/toml.h>
 
+#include "gyrosyn/model/input_file.h"
 #include "gyrosyn/model/rotor.h"
 #include "rotor_internal.h"
 
@@ -50,6 +51,45 @@ BearingLinearisation LineariseBearings(const RotorSpec& spec, double total_mass)
   const double iv = lin.steady_current_v;
   lin.kx_v = 4.0 * ksf * (b * b + iv * iv) / (g0 * g0 * g0);
   return lin;
+}
+
+// The key and rule broken by an AMB linearisation that is not physical, or an empty key. The
+// constants must be finite and in a range no magnetic bearing leaves (ki ≤ 10⁶ N/A,
+// kx ≤ 10¹² N/m; real AMBs have 10–10³ N/A and 10⁵–10⁷ N/m): 1e300 A of bias gave kx = inf and
+// NaN poles.
+std::pair<std::string, std::string> BearingLinearisationProblem(const RotorSpec& spec,
+                                                                const BearingLinearisation& lin) {
+  auto out_of_range = [](double v, double max) {
+    return !(std::isfinite(v) && v > 0.0 && v <= max);
+  };
+  std::ostringstream os;
+  os.precision(6);
+  const std::string cause = spec.bias_current > 1e3   ? "bearings.bias_current"
+                            : spec.nominal_gap < 1e-6 ? "bearings.nominal_gap"
+                                                      : "bearings.force_constant";
+  if (out_of_range(lin.ki, 1e6)) {
+    os << "the current stiffness ki = 4 k_sf b / s0^2 = " << lin.ki
+       << " N/A must be finite and in (0, 1e6] (check force_constant, bias_current, nominal_gap)";
+    return {cause, os.str()};
+  }
+  if (out_of_range(lin.kx_h, 1e12)) {
+    os << "the negative stiffness kx = 4 k_sf b^2 / s0^3 = " << lin.kx_h
+       << " N/m must be finite and in (0, 1e12] (check force_constant, bias_current, nominal_gap)";
+    return {cause, os.str()};
+  }
+  if (out_of_range(lin.kx_v, 1e12)) {
+    os << "the vertical negative stiffness kx_v = 4 k_sf (b^2 + I_v^2) / s0^3 = " << lin.kx_v
+       << " N/m must be finite and in (0, 1e12] (check force_constant, bias_current, nominal_gap)";
+    return {cause, os.str()};
+  }
+  if (lin.steady_current_v >= spec.bias_current) {
+    os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
+       << " A must be below the bias current b = " << spec.bias_current
+       << " A (linearisation is non-physical; raise the bias or the force constant), got "
+       << spec.bias_current;
+    return {"bearings.bias_current", os.str()};
+  }
+  return {};
 }
 
 namespace {
@@ -196,15 +236,9 @@ void ValidateRotorSpec(const RotorSpec& spec) {
     if (!std::isfinite(spec.unbalance_phase)) Fail(spec, "unbalance.phase", "must be finite");
   }
   if (spec.bearing_elements.empty()) return;
-  const BearingLinearisation lin = LineariseBearings(spec, TotalMass(spec));
-  if (lin.steady_current_v >= spec.bias_current) {
-    std::ostringstream os;
-    os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
-       << " A must be below the bias current b = " << spec.bias_current
-       << " A (linearisation is non-physical; raise the bias or the force constant)"
-       << Got(spec.bias_current);
-    Fail(spec, "bearings.bias_current", os.str());
-  }
+  const auto [key, rule] =
+      BearingLinearisationProblem(spec, LineariseBearings(spec, TotalMass(spec)));
+  if (!key.empty()) Fail(spec, key, rule);
 }
 
 }  // namespace internal
@@ -379,14 +413,11 @@ class RotorFileReader {
 
     // Physical consistency of the AMB linearisation (docs/model.md).
     if (bearings) {
-      const BearingLinearisation lin = internal::LineariseBearings(spec, internal::TotalMass(spec));
-      if (lin.steady_current_v >= spec.bias_current) {
-        std::ostringstream os;
-        os << "steady vertical current I_v = m g / (nb ki) = " << lin.steady_current_v
-           << " A must be below the bias current b = " << spec.bias_current
-           << " A (linearisation is non-physical; raise the bias or the force constant), got "
-           << spec.bias_current;
-        Fail(*bearings->get("bias_current"), "bearings.bias_current", os.str());
+      const auto [key, rule] = internal::BearingLinearisationProblem(
+          spec, internal::LineariseBearings(spec, internal::TotalMass(spec)));
+      if (!key.empty()) {
+        const std::string name = key.substr(key.find('.') + 1);
+        Fail(*bearings->get(name), key, rule);
       }
     }
     return spec;
@@ -638,18 +669,7 @@ RotorSpec ParseRotorSpec(std::string_view toml_text, const std::string& source) 
 }
 
 RotorSpec LoadRotorSpec(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw std::invalid_argument(path + ": cannot read rotor file (is a directory)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw std::invalid_argument(path + ": cannot read rotor file (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::invalid_argument(path + ": cannot read rotor file");
-  return ParseRotorSpec(text.str(), path);
+  return ParseRotorSpec(ReadInputFile(path, "rotor file", kMaxRotorFileBytes), path);
 }
 
 RotorSpec LoadRotorSpecOrDefault(const std::string& path) {

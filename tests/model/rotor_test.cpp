@@ -257,6 +257,35 @@ TEST(RotorSpecTest, RejectsSteadyCurrentAboveBias) {
   EXPECT_THROW(AssembleRotor(spec), std::invalid_argument);
 }
 
+// Finite inputs whose AMB constants overflow or leave any physical range (1e300 A of bias gave
+// kx = inf and NaN poles with exit 0).
+TEST(RotorSpecTest, RejectsNonPhysicalBearingConstants) {
+  ExpectRejected(Replace(kTwoMass, "bias_current = 1.0", "bias_current = 1e300"),
+                 {"test.toml:17: key 'bearings.bias_current'", "ki", "finite"});
+  ExpectRejected(Replace(kTwoMass, "nominal_gap = 0.5e-3", "nominal_gap = 1e-300"),
+                 {"test.toml:18: key 'bearings.nominal_gap'", "finite"});
+  ExpectRejected(Replace(kTwoMass, "force_constant = 2.0e-6", "force_constant = 1e300"),
+                 {"key 'bearings.force_constant'", "finite"});
+  ExpectRejected(Replace(kTwoMass, "force_constant = 2.0e-6", "force_constant = 1e-300"),
+                 {"key 'bearings.force_constant'"});
+  RotorSpec spec = ParseRotorSpec(kTwoMass, "code.toml");
+  spec.bias_current = 1e300;
+  EXPECT_THROW(AssembleRotor(spec), std::invalid_argument);
+}
+
+// A rotor path that is a device or a folder is refused before anything is read (/dev/zero was
+// read until memory ran out).
+TEST(RotorSpecTest, LoadsRegularFilesOnly) {
+  for (const std::string path : {"/dev/zero", "/dev/null", "/tmp"}) {
+    try {
+      LoadRotorSpec(path);
+      ADD_FAILURE() << path << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(path + ": cannot read rotor file: ")) << e.what();
+    }
+  }
+}
+
 TEST(RotorSpecTest, RejectsBadDampingAndUnbalance) {
   ExpectRejected(Replace(kTwoMass, "modal_ratio = 0.0", "modal_ratio = 1.0"),
                  {"damping.modal_ratio", "[0, 1)"});

@@ -54,7 +54,6 @@ std::string IsoTime(double unix_seconds) {
 }
 
 /// Rotor files (inline, from --rotors-dir, the copies in the job folders) at most this large.
-constexpr std::size_t kMaxRotorFileBytes = std::size_t{16} << 20;
 /// The name a job's rotor copy runs under (relative to the job's folder, where gains.json is).
 constexpr const char* kRotorCopy = "rotor.toml";
 
@@ -122,7 +121,7 @@ ResolvedRotor ResolveRemoteRotor(const std::optional<std::string>& raw, const st
   }
   r.source = *raw;
   try {
-    r.toml = ReadInputFile(path.string(), "rotor file", kMaxRotorFileBytes);
+    r.toml = ReadInputFile(path.string(), "rotor file", model::kMaxRotorFileBytes);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(where + ": rotor file \"" + *raw + "\" cannot be read");
   }
@@ -866,7 +865,7 @@ void JobService::Execute(const std::string& id) {
     const model::RotorSpec spec =
         e->has_rotor_file
             ? model::ParseRotorSpec(ReadInputFile((fs::path(JobDir(id)) / kRotorCopy).string(),
-                                                  "rotor file", kMaxRotorFileBytes),
+                                                  "rotor file", model::kMaxRotorFileBytes),
                                     kRotorCopy)
             : model::DefaultRotorSpec();
     outcome = RunSynthesisJob(e->job, spec, run);

@@ -21,13 +21,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "gyrosyn/model/input_file.h"
+
 namespace gyrosyn::synthesis {
 
 /// Deepest accepted nesting of arrays and objects (the root counts as level 1). gains.json, the
 /// deepest document gyrosyn writes, needs 4.
 constexpr int kJsonMaxDepth = 64;
 /// Largest JSON or job file read by default, bytes (a gains.json of 2001 speeds is ~20 MB).
-constexpr std::size_t kMaxInputFileBytes = std::size_t{256} << 20;
+constexpr std::size_t kMaxInputFileBytes = model::kMaxInputFileBytes;
 
 /// Parses `text` under the rules above. `source` names the document in messages.
 nlohmann::json ParseJsonInput(std::string_view text, const std::string& source,
