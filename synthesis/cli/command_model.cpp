@@ -30,6 +30,9 @@ namespace {
 
 // Dense eigenvalues of the 8n-state full model are skipped above this size.
 constexpr int kMaxPoleStates = 4000;
+// Upper bounds of the counts the command line sets.
+constexpr int kMaxSpeeds = 100001;
+constexpr int kMaxListedModes = 10000;
 
 std::vector<std::complex<double>> SortedPoles(const Eigen::MatrixXd& A) {
   Eigen::EigenSolver<Eigen::MatrixXd> eig(A, false);
@@ -105,11 +108,19 @@ class ModelCommand : public Command {
   }
 
   int Run() override {
-    if (speeds_ < 2) Usage("--speeds", "must be an integer >= 2, got " + std::to_string(speeds_));
+    // Counts are bounded so that a typo cannot start hours of work (every speed is a dense or
+    // sparse eigenproblem of the full model).
+    if (speeds_ < 2 || speeds_ > kMaxSpeeds) {
+      Usage("--speeds", "must be an integer in [2, " + std::to_string(kMaxSpeeds) + "], got " +
+                            std::to_string(speeds_));
+    }
     if (!(max_frequency_ >= 0.0) || !std::isfinite(max_frequency_)) {
       Usage("--max-frequency", "must be a finite number >= 0, got " + Num(max_frequency_));
     }
-    if (modes_ < 1) Usage("--modes", "must be an integer >= 1, got " + std::to_string(modes_));
+    if (modes_ < 1 || modes_ > kMaxListedModes) {
+      Usage("--modes", "must be an integer in [1, " + std::to_string(kMaxListedModes) + "], got " +
+                           std::to_string(modes_));
+    }
     if (shape_modes_ < 1 || shape_modes_ > 8) {
       Usage("--shape-modes", "must be an integer in 1..8, got " + std::to_string(shape_modes_));
     }

@@ -156,6 +156,8 @@ class ReduceCommand : public Command {
     }
 
     synthesis::EnsureDirectory(out_dir_);
+    synthesis::RemoveStaleTemporaries(out_dir_);
+    synthesis::FileSet set;  // the plant files (and the comparison) together or not at all
     const std::string plant_json = JoinPath(out_dir_, "plant.json");
     const std::string plant_mat = JoinPath(out_dir_, "plant.mat");
     synthesis::WriteJsonAtomic(plant_json, PlantJson(plant, spec.source));
@@ -181,6 +183,7 @@ class ReduceCommand : public Command {
       os << "  wrote " << cj << ", " << cm << " (conventional at p = " << p_compare << " rad/s)\n";
     }
     if (compare) WriteBode(comparison, plant, reduce_seconds, conventional_seconds, &os);
+    set.Commit();
     std::cout << os.str();
     return kExitOk;
   }

@@ -175,8 +175,18 @@ class SimulateCommand : public Command {
       throw std::invalid_argument("--p1: must be > --p0 = " + Fmt("%g", p0_) + " rad/s, got " +
                                   Fmt("%g", p1));
     }
-    if (samples_ < 2) throw std::invalid_argument("--samples: must be ≥ 2");
-    if (response_points_ < 2) throw std::invalid_argument("--response-points: must be ≥ 2");
+    // Counts are bounded so that a typo cannot exhaust memory or start hours of work.
+    constexpr int kMaxSamples = 10000000, kMaxResponsePoints = 100001, kMaxSamplesPerRev = 100000;
+    auto check_count = [](const char* flag, long value, long lo, long hi) {
+      if (value < lo || value > hi) {
+        throw std::invalid_argument(std::string(flag) + ": must be an integer in [" +
+                                    std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                                    std::to_string(value));
+      }
+    };
+    check_count("--samples", samples_, 2, kMaxSamples);
+    check_count("--response-points", response_points_, 2, kMaxResponsePoints);
+    check_count("--samples-per-rev", samples_per_rev_, 4, kMaxSamplesPerRev);
 
     RunUpOptions opts;
     opts.p0 = p0_;
@@ -261,6 +271,8 @@ class SimulateCommand : public Command {
 
     // --- output ---
     EnsureDirectory(out_);
+    RemoveStaleTemporaries(out_);
+    FileSet set;  // the CSVs, plots and simulation.json appear together or not at all
     namespace fs = std::filesystem;
     const fs::path dir = fs::absolute(out_);
     const std::string runup_csv = (dir / "runup.csv").string();
@@ -281,6 +293,7 @@ class SimulateCommand : public Command {
     const json summary = Summary(table, spec, rotor_label, unbalance, opts, critical, grid, runs,
                                  responses, wall, plot_warnings);
     WriteJsonAtomic((dir / "simulation.json").string(), summary);
+    set.Commit();
     if (json_) std::cout << summary.dump(2) << "\n";
     std::cout << "  wrote " << out_ << "/{runup.csv, runup.png, unbalance_response.csv, "
               << "unbalance_response.png, simulation.json} (" << Fmt("%.2f", wall) << " s)\n";

@@ -60,7 +60,7 @@ class VerifyCommand : public Command {
                 << rep.Report();
     }
     if (strict_) return rep.passed() ? kExitOk : kExitFailed;
-    return rep.stable() ? kExitOk : kExitFailed;
+    return rep.verdict() == "failed" ? kExitFailed : kExitOk;
   }
 
  private:

@@ -6,6 +6,7 @@
 
 #include "command.h"
 #include "gyrosyn/model/blas_threads.h"
+#include "run_record.h"
 
 namespace gyrosyn::cli {
 
@@ -50,14 +51,15 @@ int main(int argc, char** argv) {
 
   for (auto& [sub, command] : commands) {
     if (!sub->parsed()) continue;
+    RunRecord record(sub->get_name(), argc, argv, OutputFolderOf(*sub));
     try {
-      return command->Run();
+      return record.Finish(command->Run(), "");
     } catch (const std::invalid_argument& e) {
       std::cerr << "gyrosyn " << sub->get_name() << ": error: " << e.what() << "\n";
-      return kExitUsage;
+      return record.Finish(kExitUsage, e.what());
     } catch (const std::exception& e) {
       std::cerr << "gyrosyn " << sub->get_name() << ": failed: " << e.what() << "\n";
-      return kExitFailed;
+      return record.Finish(kExitFailed, e.what());
     }
   }
   return kExitUsage;

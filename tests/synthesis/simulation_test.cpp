@@ -203,6 +203,20 @@ TEST(Simulation, MatchesAdaptiveRungeKuttaIncludingSpeedDerivativeTerm) {
   EXPECT_GT(worst_without, 20 * worst);
 }
 
+// An extreme acceleration makes the run last 1e-47 s: the output rows are still due by their own
+// spacing (an absolute time slack made the row counter overflow and the run loop forever).
+TEST(Simulation, ExtremeAccelerationFinishesWithOrderedRows) {
+  RunUpOptions o;
+  o.acceleration = 1e50;
+  o.output_samples = 100;
+  const RunUpResult r =
+      SimulateRunUp(DefaultFullModel(), DefaultUnbalance(), GainScheduledController(Table()), o);
+  ASSERT_FALSE(r.series.t.empty());
+  EXPECT_LE(r.series.t.size(), 101u);
+  for (size_t k = 1; k < r.series.t.size(); ++k) EXPECT_GT(r.series.t[k], r.series.t[k - 1]);
+  EXPECT_NEAR(r.series.p.back(), o.p1 > 0 ? o.p1 : DefaultFullModel().pmax, 1e-6);
+}
+
 TEST(Simulation, TwoStepSizesAgreeWithinOnePercentInPeakAmplitude) {
   RunUpOptions coarse;
   coarse.p0 = 900.0;

@@ -96,10 +96,62 @@ LmiScan ScanLmis(const model::LpvPlant& plant, const SynthesisOptions& opts,
   return scan;
 }
 
+std::vector<std::string> CheckStoredQuantities(const GainTable& table,
+                                               const VerificationOptions& vopts) {
+  std::vector<std::string> problems;
+  const LyapunovSolution& sol = table.solution;
+  const int n = table.states();
+  if (sol.X0.rows() != n || sol.Z.size() == 0) {
+    problems.push_back("no Lyapunov solution of the plant's size is stored");
+    return problems;
+  }
+  const double gamma = table.gamma, trace = sol.Z.trace();
+  if (!(std::isfinite(gamma) && gamma > 0.0)) {
+    problems.push_back("gamma = " + Sci(gamma) + " is not a positive finite number");
+  } else if (!(std::abs(gamma - trace) <= 1e-6 * std::max(std::abs(gamma), std::abs(trace)))) {
+    problems.push_back("gamma = " + Sci(gamma) + " differs from trace(Z) = " + Sci(trace));
+  }
+  const double bound = table.gamma_lower_bound;
+  if (!std::isfinite(bound) || bound < 0.0 ||
+      (std::isfinite(gamma) && bound > gamma * (1 + 1e-9))) {
+    problems.push_back("gamma_lower_bound = " + Sci(bound) +
+                       " is not in [0, gamma = " + Sci(gamma) + "]");
+  }
+  // K(p_k) against the gain the stored solution gives.
+  double worst = 0.0, worst_p = 0.0;
+  for (size_t k = 0; k < table.speeds.size() && k < table.K.size(); ++k) {
+    const Eigen::MatrixXd expected = sol.Gain(table.speeds[k], table.plant.pmax);
+    const double scale = std::max(expected.norm(), std::numeric_limits<double>::min());
+    const double err = (table.K[k] - expected).norm() / scale;
+    if (!(err <= worst)) {
+      worst = std::isfinite(err) ? err : std::numeric_limits<double>::infinity();
+      worst_p = table.speeds[k];
+    }
+  }
+  if (!(worst <= 1e-6)) {
+    problems.push_back("K(p) differs from Y(p) X(p)^-1 by " + Sci(worst) +
+                       " (relative) at p = " + Sci(worst_p) + " rad/s");
+  }
+  // The LMIs at the synthesis grid points, where the solver enforced them.
+  std::vector<double> violated;
+  for (double p : table.grid) {
+    if (!(p >= 0.0 && p <= table.plant.pmax)) continue;
+    const LmiCheck c = CheckLmis(table.plant, table.options, sol, p);
+    if (!(std::min(c.lmi1_min_eig, c.lmi2_min_eig) >= -vopts.lmi_tolerance)) violated.push_back(p);
+  }
+  if (!violated.empty()) {
+    problems.push_back("the LMIs are violated at " + std::to_string(violated.size()) +
+                       " synthesis grid point(s), p = " + SpeedList(violated));
+  }
+  return problems;
+}
+
 VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant* full,
                                    const VerificationOptions& vopts) {
   const model::LpvPlant& plant = table.plant;
   VerificationReport rep;
+  // (0) the stored quantities the verdict relies on.
+  rep.inconsistencies = CheckStoredQuantities(table, vopts);
   const std::vector<double> speeds =
       DenseVerificationSpeeds(plant.pmax, table.options.grid_points, vopts.density);
 
@@ -178,6 +230,11 @@ VerificationSummary VerificationReport::Summary() const {
 std::string VerificationReport::Report() const {
   std::ostringstream s;
   s << "verification on " << points.size() << " speeds:\n";
+  if (consistent()) {
+    s << "  (0) stored K, gamma, bound  consistent with the Lyapunov solution\n";
+  } else {
+    for (const std::string& line : inconsistencies) s << "  (0) INCONSISTENT: " << line << "\n";
+  }
   s << "  (1) LMI min eigenvalue      " << Sci(lmi_min_eig)
     << (lmi_ok ? "  ok" : "  VIOLATED at p = " + SpeedList(lmi_violation_speeds)) << "\n";
   s << "  (2) reduced closed loop     max Re = " << Sci(reduced_max_real) << " 1/s"
@@ -215,13 +272,15 @@ std::string VerificationReport::Report() const {
       << "  guaranteed only for the grid speeds. `gyrosyn synth --certify` adds speeds until the\n"
       << "  dense check passes.\n";
   } else {
-    s << "  verdict: FAILED (a closed loop is unstable)\n";
+    s << (consistent() ? "  verdict: FAILED (a closed loop is unstable)\n"
+                       : "  verdict: FAILED (the stored gains, γ or bound do not follow from the "
+                         "stored solution)\n");
   }
   return s.str();
 }
 
 std::string VerificationReport::verdict() const {
-  if (!stable()) return "failed";
+  if (!stable() || !consistent()) return "failed";
   return lmi_ok ? "passed" : "not_certified";
 }
 

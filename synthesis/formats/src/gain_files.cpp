@@ -200,7 +200,11 @@ GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source) 
 
   const json& s = Member(j, "synthesis", source);
   t.options.grid_points = Integer(s, "grid_points", source, "synthesis");
-  if (t.options.grid_points < 2) Fail(source, "synthesis.grid_points", "must be ≥ 2");
+  if (t.options.grid_points < 2 || t.options.grid_points > kMaxGridPoints) {
+    Fail(source, "synthesis.grid_points",
+         "must be in [2, " + std::to_string(kMaxGridPoints) + "], got " +
+             std::to_string(t.options.grid_points));
+  }
   t.options.extra_speeds = Numbers(s, "extra_speeds", source, "synthesis");
   t.options.solver = String(s, "solver", source, "synthesis");
 

@@ -1,12 +1,15 @@
 #include "gyrosyn/formats/output.h"
 
+#include <fcntl.h>
 #include <matio.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -22,9 +25,43 @@ std::string TempPathFor(const std::string& path) {
   return path + ".tmp." + std::to_string(::getpid());
 }
 
-// Renames tmp over path; removes tmp and throws on failure.
+// An existing target must be a regular file (or a symlink to one): renaming over a device node
+// such as /dev/full would replace the device with a regular file.
+void CheckTarget(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    throw std::invalid_argument(path + ": cannot write there: " +
+                                (fs::is_directory(st) ? std::string("it is a directory")
+                                                      : std::string("not a regular file (a device, "
+                                                                    "pipe or socket)")));
+  }
+}
+
+// Flushes a written file to the disk, so that a rename never commits data still in the cache.
+bool SyncFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  return ok;
+}
+
+// The FileSet open on this thread, if any: its files are renamed into place together.
+thread_local FileSet* active_set = nullptr;
+
+// Syncs tmp, renames it over path (or leaves that to the open FileSet); removes tmp and throws
+// on failure.
 void CommitTemp(const std::string& tmp, const std::string& path) {
   std::error_code ec;
+  if (!SyncFile(tmp)) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot flush '" + tmp + "' to disk: " + std::strerror(errno));
+  }
+  if (active_set != nullptr) {
+    active_set->Defer(tmp, path);
+    return;
+  }
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
@@ -47,6 +84,91 @@ std::string FormatDouble(double v) {
 
 }  // namespace
 
+FileSet::FileSet() : outer_(active_set) { active_set = this; }
+
+FileSet::~FileSet() {
+  if (active_set == this) active_set = outer_;
+  std::error_code ec;
+  for (const auto& [tmp, path] : pending_) fs::remove(tmp, ec);
+}
+
+void FileSet::Defer(const std::string& tmp, const std::string& path) {
+  for (auto& entry : pending_) {
+    if (entry.second == path) {  // written twice: the later content wins
+      std::error_code ec;
+      fs::remove(entry.first, ec);
+      entry.first = tmp;
+      return;
+    }
+  }
+  pending_.emplace_back(tmp, path);
+}
+
+std::string FileSet::ReadPath(const std::string& path) const {
+  for (const auto& [tmp, final_path] : pending_) {
+    if (final_path == path) return tmp;
+  }
+  return path;
+}
+
+std::string FileSet::RewritePaths(std::string script) const {
+  for (const auto& [tmp, path] : pending_) {
+    for (const char q : {'\'', '"'}) {
+      const std::string from = std::string(1, q) + path + q, to = std::string(1, q) + tmp + q;
+      for (size_t at = script.find(from); at != std::string::npos; at = script.find(from, at)) {
+        script.replace(at, from.size(), to);
+        at += to.size();
+      }
+    }
+  }
+  return script;
+}
+
+std::vector<std::string> FileSet::Commit() {
+  if (active_set == this) active_set = outer_;
+  std::vector<std::string> written;
+  std::error_code ec;
+  for (size_t k = 0; k < pending_.size(); ++k) {
+    const auto& [tmp, path] = pending_[k];
+    fs::rename(tmp, path, ec);
+    if (ec) {
+      const std::string message = "cannot move '" + tmp + "' to '" + path + "': " + ec.message();
+      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k));
+      throw std::runtime_error(message);
+    }
+    written.push_back(path);
+  }
+  pending_.clear();
+  // The renames themselves reach the disk with the folders' metadata.
+  for (const std::string& path : written) {
+    const fs::path parent = fs::path(path).parent_path();
+    const int fd =
+        ::open(parent.empty() ? "." : parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd >= 0) {
+      ::fsync(fd);
+      ::close(fd);
+    }
+  }
+  return written;
+}
+
+void RemoveStaleTemporaries(const std::string& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos || !it->is_regular_file(ec)) continue;
+    // "<name>.tmp.<pid>" or "<name>.tmp.<pid>.<ext>" (the plot renderer's temporaries).
+    const std::string rest = name.substr(at + 5);
+    const std::string digits = rest.substr(0, rest.find('.'));
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::strtol(digits.c_str(), nullptr, 10);
+    if (pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM) continue;  // still running
+    fs::remove(it->path(), ec);
+  }
+}
+
 void EnsureDirectory(const std::string& dir) {
   if (dir.empty()) return;
   std::error_code ec;
@@ -58,6 +180,7 @@ void EnsureDirectory(const std::string& dir) {
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {
+  CheckTarget(path);
   EnsureParent(path);
   const std::string tmp = TempPathFor(path);
   {
@@ -70,6 +193,12 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
       std::error_code ec;
       fs::remove(tmp, ec);
       throw std::runtime_error("write to '" + tmp + "' failed (disk full?)");
+    }
+    out.close();
+    if (out.fail()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error("closing '" + tmp + "' failed (disk full?)");
     }
   }
   CommitTemp(tmp, path);
@@ -126,6 +255,7 @@ Eigen::MatrixXd MatrixFromJson(const nlohmann::json& j, const std::string& what)
 }
 
 void WriteMatFile(const std::string& path, const std::map<std::string, Eigen::MatrixXd>& vars) {
+  CheckTarget(path);
   EnsureParent(path);
   const std::string tmp = TempPathFor(path);
   mat_t* mat = Mat_CreateVer(tmp.c_str(), nullptr, MAT_FT_MAT5);
@@ -144,7 +274,11 @@ void WriteMatFile(const std::string& path, const std::map<std::string, Eigen::Ma
     if (var != nullptr) Mat_VarFree(var);
     if (!ok) break;
   }
-  Mat_Close(mat);
+  // Mat_Close writes the buffered rest: its failure (disk full) leaves a truncated file.
+  if (Mat_Close(mat) != 0 && ok) {
+    ok = false;
+    failed = "(closing the file)";
+  }
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
@@ -172,6 +306,7 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
     return false;
   };
   try {
+    CheckTarget(png_path);
     EnsureParent(png_path);
   } catch (const std::exception& e) {
     return fail(e.what());
@@ -184,7 +319,8 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
     if (!out) return fail("cannot write gnuplot script '" + tmp_script + "'");
     out << "set terminal pngcairo size " << width << "," << height << " enhanced font 'Sans,10'\n"
         << "set output '" << tmp_png << "'\n"
-        << script << "\nunset output\n";
+        << (active_set != nullptr ? active_set->RewritePaths(script) : script)
+        << "\nunset output\n";
   }
   const pid_t pid = ::fork();
   if (pid < 0) return fail("fork failed");

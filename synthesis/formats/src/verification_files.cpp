@@ -15,6 +15,8 @@ nlohmann::json VerificationToJson(const VerificationReport& r) {
   j["passed"] = r.passed();
   j["verdict"] = r.verdict();
   j["dense_points"] = r.points.size();
+  j["consistent"] = r.consistent();
+  j["inconsistencies"] = r.inconsistencies;
   j["lmi_min_eig"] = r.lmi_min_eig;
   j["lmi_ok"] = r.lmi_ok;
   j["lmi_violation_speeds"] = r.lmi_violation_speeds;

@@ -42,12 +42,16 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& 
 std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outcome,
                                                 const std::string& dir) {
   std::vector<std::string> warnings;
+  EnsureDirectory(dir);
+  RemoveStaleTemporaries(dir);
+  FileSet set;  // gains.{json,mat,csv,h} and the plot appear together or not at all
   WriteGainFiles(outcome.table, dir);
   std::string plot_error;
   if (!PlotVerification(outcome.verification, outcome.table.speeds, dir + "/verification.png",
                         &plot_error)) {
     warnings.push_back("verification.png: " + plot_error);
   }
+  set.Commit();
   return warnings;
 }
 

@@ -362,7 +362,10 @@ RunUpResult SimulateRunUp(const model::LpvPlant& full, const Unbalance& unbalanc
   ys.reserve(rows + 1);
   us.reserve(rows + 1);
   envs.reserve(rows + 1);
-  int next_row = 0;
+  // The next row index, as a double: it never wraps around, and rows are due within a slack
+  // relative to the row spacing (an absolute 1e-12 s made rows of a 1e-47 s run 10^38 apart).
+  double next_row = 0.0;
+  const double row_slack = 1e-9 * dt_out;
 
   auto saturate = [&](Eigen::VectorXd* v) {
     bool hit = false;
@@ -409,14 +412,14 @@ RunUpResult SimulateRunUp(const model::LpvPlant& full, const Unbalance& unbalanc
       r.peak_current = um;
       r.peak_current_speed = p;
     }
-    if (force_row || t >= next_row * dt_out - 1e-12 * std::max(1.0, T)) {
+    if (force_row || t >= next_row * dt_out - row_slack) {
       ts.t.push_back(t);
       ts.p.push_back(p);
       ys.push_back(y);
       us.push_back(u);
       envs.push_back(env);
       env.setZero();
-      while (next_row * dt_out <= t + 1e-12 * std::max(1.0, T)) ++next_row;
+      next_row = std::max(next_row + 1.0, std::floor((t + row_slack) / dt_out) + 1.0);
     }
     return true;
   };

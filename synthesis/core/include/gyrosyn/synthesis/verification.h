@@ -82,23 +82,35 @@ struct VerificationReport {
   std::vector<double> full_unstable_speeds;
   std::vector<double> lq_unstable_speeds;
   bool cancelled = false;  ///< stopped by VerificationOptions::cancel; incomplete, not passed
+  /// (0) What the verdict relies on, as stored: K(p_k) = Y(p_k) X(p_k)⁻¹ at every table speed,
+  /// γ = trace(Z) > 0, γ lower bound ≤ γ, and the LMIs at the synthesis grid points (where the
+  /// solver enforced them). One line per broken rule; empty = consistent.
+  std::vector<std::string> inconsistencies;
+  bool consistent() const { return inconsistencies.empty(); }
 
   /// Everything passed that was checked (LMIs, reduced and full closed loop).
   bool passed() const {
-    return !cancelled && lmi_ok && reduced_stable && (!full_checked || full_stable);
+    return !cancelled && consistent() && lmi_ok && reduced_stable && (!full_checked || full_stable);
   }
   /// Every closed loop checked is stable (the LMIs may still fail between grid points).
   bool stable() const { return !cancelled && reduced_stable && (!full_checked || full_stable); }
   /// "passed" (everything holds), "not_certified" (closed loops stable, but the gridded LMIs
   /// fail between grid points, so γ is guaranteed only for the synthesis grid; --certify
-  /// refines the grid), "failed" (a closed loop is unstable).
+  /// refines the grid), "failed" (a closed loop is unstable, or a stored quantity is not what
+  /// the solution gives: the table was altered or does not belong to its solution).
   std::string verdict() const;
   VerificationSummary Summary() const;
   /// Human-readable verdict; spillover is printed as a loud WARNING block.
   std::string Report() const;
 };
 
-/// Runs (1)–(3) for `table` (its plant, options, Lyapunov solution, K/L schedule and LQ
+/// The consistency check (0) alone (see VerificationReport::inconsistencies). Relative
+/// tolerances: 1e-6 for K and γ (a JSON round trip keeps 17 digits), `vopts.lmi_tolerance` for
+/// the LMIs at the grid points.
+std::vector<std::string> CheckStoredQuantities(const GainTable& table,
+                                               const VerificationOptions& vopts = {});
+
+/// Runs (0)–(3) for `table` (its plant, options, Lyapunov solution, K/L schedule and LQ
 /// controller). `full` may be null (then (3) is skipped and full_checked = false).
 VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant* full,
                                    const VerificationOptions& vopts = {});

@@ -5,6 +5,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -14,6 +15,37 @@ namespace gyrosyn::synthesis {
 
 /// Creates `dir` (and parents) if needed; throws std::runtime_error naming it on failure.
 void EnsureDirectory(const std::string& dir);
+
+/// Removes "<name>.tmp.<pid>[.ext]" files in `dir` left by gyrosyn processes that no longer run
+/// (a kill -9 between write and rename). Commands call it when they start writing a folder.
+void RemoveStaleTemporaries(const std::string& dir);
+
+/// A set of files that appear together or not at all. While a FileSet is open on a thread, every
+/// writer below writes and syncs its file under its temporary name but does not rename it;
+/// Commit() renames them all (only renames: no write can fail in between) and syncs the folders.
+/// A FileSet destroyed without Commit() — an exception, a failed write — removes its temporaries
+/// and leaves every earlier file untouched. An existing target that is not a regular file (a
+/// device such as /dev/full, a directory) is refused with std::invalid_argument.
+class FileSet {
+ public:
+  FileSet();
+  ~FileSet();
+  FileSet(const FileSet&) = delete;
+  FileSet& operator=(const FileSet&) = delete;
+  /// Renames the files into place; returns their paths. Throws std::runtime_error.
+  std::vector<std::string> Commit();
+  /// Used by the writers: `tmp` is complete and synced, to be renamed to `path`.
+  void Defer(const std::string& tmp, const std::string& path);
+  /// Where the content of `path` is now (its temporary while pending, else `path`).
+  std::string ReadPath(const std::string& path) const;
+  /// `script` with every quoted pending path replaced by its temporary (plots read the CSVs of
+  /// the same set before it is committed).
+  std::string RewritePaths(std::string script) const;
+
+ private:
+  FileSet* outer_;
+  std::vector<std::pair<std::string, std::string>> pending_;
+};
 /// Writes `content` to `path` atomically.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 /// Pretty-printed JSON (2-space indent, full double precision), atomically.
