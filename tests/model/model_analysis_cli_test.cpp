@@ -307,7 +307,7 @@ TEST(ModelAnalysisCliTest, BadFlagsExitTwo) {
   const std::vector<Case> cases = {
       {"--at-speed -5", "--at-speed: must be a finite speed >= 0 rad/s, got -5"},
       {"--at-speed nan", "--at-speed"},
-      {"--modes 0", "--modes: must be an integer >= 1, got 0"},
+      {"--modes 0", "--modes: must be an integer in [1, 10000], got 0"},
       {"--critical-orders 0", "--critical-orders"},
       {"--critical-orders 1,x", "--critical-orders"},
       {"--shape-modes 9 --mode-shapes " + (dir / "s.png").string(), "--shape-modes"},
