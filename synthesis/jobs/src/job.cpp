@@ -478,6 +478,8 @@ std::string ToString(TuningAlgorithm algorithm) {
 TuningAlgorithm ParseTuningAlgorithm(const std::string& name) {
   return ParseName(kAlgorithmNames, name, "tuning.algorithm");
 }
+std::vector<std::string> JobSolverNames() { return SolverNames(); }
+
 std::vector<std::string> TuningAlgorithmNames() {
   std::vector<std::string> names;
   for (const auto& entry : kAlgorithmNames) names.push_back(entry.second);

@@ -146,8 +146,9 @@ std::string Count(double x) {
 
 /// Every check RunSynthesisJob would otherwise fail on later, and the service's resource
 /// limits (std::invalid_argument now). The cheap limits come before the rotor is assembled.
-void ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor, const std::string& source,
-                      const JobLimits& limits) {
+/// Returns the rotor's name.
+std::string ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor,
+                             const std::string& source, const JobLimits& limits) {
   job.Validate();
   const std::string rotor_where = source + ": rotor \"" + rotor.source + "\"";
   const int grid = job.design.synthesis.grid_points;
@@ -179,6 +180,28 @@ void ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor, const std:
         ") exceeds this server's limit of " + Count(limits.max_verification_work) +
         " (gyrosyn serve --max-verification-work); use fewer grid points or a coarser rotor");
   }
+  return spec.name;
+}
+
+/// The list columns of a job: {modes_per_plane, grid_points, solver}.
+json ParametersJson(const JobSpec& job) {
+  return json{{"modes_per_plane", job.design.reduction.modes_per_plane},
+              {"grid_points", job.design.synthesis.grid_points},
+              {"solver", job.design.synthesis.solver}};
+}
+
+/// The `iso14839` object of a finished job's gains.json, when it has one (null otherwise), so
+/// that a job list shows the ISO zone without reading every gains file.
+json IsoSummaryOf(const std::string& gains_path) {
+  try {
+    const json gains = ReadJsonInputFile(gains_path, "gains.json");
+    if (gains.is_object() && gains.contains("iso14839") && gains["iso14839"].is_object()) {
+      return gains["iso14839"];
+    }
+  } catch (const std::exception&) {
+    // gains.json unreadable: the job's result simply has no ISO summary.
+  }
+  return nullptr;
 }
 
 /// report.md. Text from the job (the rotor's name, what the request named) is escaped; paths
@@ -271,6 +294,8 @@ json JobRecord::ToJson() const {
   j["status"] = ToString(status);
   j["attempts"] = attempts;
   j["rotor"] = rotor_source;
+  j["rotor_name"] = rotor_name;
+  j["parameters"] = parameters;
   j["progress"] = {{"stage", progress.stage},         {"phase", progress.phase},
                    {"iteration", progress.iteration}, {"solves", progress.solves},
                    {"objective", progress.objective}, {"gap", progress.gap},
@@ -350,6 +375,7 @@ struct JobService::Entry {
   std::string error;
   int attempts = 0;
   std::string rotor_source = "mbc500";
+  std::string rotor_name;
   bool has_rotor_file = false;  ///< JOBS_DIR/<id>/rotor.toml (else the compiled-in MBC500)
   JobProgress progress;
   double submitted_at = 0.0;
@@ -426,6 +452,8 @@ JobRecord JobService::SnapshotLocked(const Entry& e) const {
   r.error = e.error;
   r.attempts = e.attempts;
   r.rotor_source = e.rotor_source;
+  r.rotor_name = e.rotor_name;
+  if (e.job_readable) r.parameters = ParametersJson(e.job);
   r.progress = e.progress;
   r.submitted_at = e.submitted_at;
   r.started_at = e.started_at;
@@ -455,6 +483,7 @@ void JobService::Rescan() {
       const json doc = ReadJsonFile((dir / "job.json").string());
       e->submitted_at = doc.value("submitted_at", 0.0);
       e->rotor_source = doc.value("rotor_source", std::string("mbc500"));
+      e->rotor_name = doc.value("rotor_name", std::string());
       e->job = ParseJobJson(doc.at("job"), (dir / "job.json").string());
       e->has_rotor_file = fs::is_regular_file(dir / kRotorCopy);
     } catch (const std::exception& ex) {
@@ -533,7 +562,7 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
   }
   const ResolvedRotor rotor =
       ResolveRemoteRotor(raw_rotor, job.Origin("rotor"), options_.rotors_dir);
-  ValidateRunnable(job, rotor, source, options_.limits);
+  const std::string rotor_name = ValidateRunnable(job, rotor, source, options_.limits);
   job.rotor.clear();
   job.origins.erase("rotor");
 
@@ -569,6 +598,7 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
   e->id = id;
   e->job = job;
   e->rotor_source = rotor.source;
+  e->rotor_name = rotor_name;
   e->has_rotor_file = !rotor.toml.empty();
   e->submitted_at = NowSeconds();
   const fs::path dir = JobDir(id);
@@ -585,6 +615,7 @@ SubmitOutcome JobService::Submit(const std::string& body, JobFormat format,
                     json{{"id", id},
                          {"job", job.ToJson()},
                          {"rotor_source", rotor.source},
+                         {"rotor_name", rotor_name},
                          {"format", format == JobFormat::kJson ? "json" : "toml"},
                          {"submitted_at", e->submitted_at}});
     WriteJsonAtomic((dir / "state.json").string(), json{{"id", id},
@@ -678,6 +709,26 @@ std::optional<std::string> JobService::ArtefactPath(const std::string& id,
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return std::nullopt;
   return path.string();
+}
+
+std::vector<std::string> JobService::RotorNames() const {
+  std::vector<std::string> names = {"mbc500", "mbc500_heavy"};
+  if (options_.rotors_dir.empty()) return names;
+  static const std::regex kFileName("[A-Za-z0-9_-][A-Za-z0-9_.-]*\\.toml");
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& item : fs::directory_iterator(options_.rotors_dir, ec)) {
+    const std::string name = item.path().filename().string();
+    std::error_code file_ec;
+    if (name.size() > 255 || !std::regex_match(name, kFileName) ||
+        name.find("..") != std::string::npos || !item.is_regular_file(file_ec)) {
+      continue;
+    }
+    files.push_back(name);
+  }
+  std::sort(files.begin(), files.end());
+  names.insert(names.end(), files.begin(), files.end());
+  return names;
 }
 
 ServiceHealth JobService::Health() const {
@@ -905,6 +956,11 @@ void JobService::Execute(const std::string& id) {
     }
   }
 
+  json iso = nullptr;
+  if (!cancelled && !interrupted && !timed_out && failure.empty()) {
+    iso = IsoSummaryOf((fs::path(JobDir(id)) / "gains.json").string());
+  }
+
   std::string line;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -935,6 +991,7 @@ void JobService::Execute(const std::string& id) {
     } else {
       e->status = JobStatus::kDone;
       e->result = ResultJson(outcome);
+      if (!iso.is_null()) e->result["iso14839"] = iso;
     }
     WriteStateLocked(*e);
     line = "job " + id + ": " + ToString(e->status) +

@@ -30,7 +30,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "gyrosyn/jobs/job.h"
 #include "http_wire.h"
+#include "web_assets.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -98,6 +100,9 @@ std::string ContentTypeOf(const std::string& name) {
   if (ends(".csv")) return "text/csv";
   if (ends(".h")) return "text/x-c; charset=utf-8";
   if (ends(".png")) return "image/png";
+  if (ends(".html")) return "text/html; charset=utf-8";
+  if (ends(".js")) return "text/javascript; charset=utf-8";
+  if (ends(".css")) return "text/css; charset=utf-8";
   return "application/octet-stream";
 }
 
@@ -130,6 +135,13 @@ class Router {
 
   Response Handle(const Request& req) const {
     if (IsHealth(req)) return Health(req);
+    if (auto page = WebPage(req)) return *page;
+    if (req.path == "/v1/catalog") {
+      if (auto denied = CheckToken(req)) return *denied;
+      if (req.method != "GET" && req.method != "HEAD") return MethodNotAllowed(req, "GET, HEAD");
+      return JsonResponse(200,
+                          json{{"rotors", service_.RotorNames()}, {"solvers", JobSolverNames()}});
+    }
     const std::vector<std::string> seg = Segments(req.path);
     if (seg.size() < 2 || seg[0] != "v1" || seg[1] != "jobs") return NoRoute(req);
     if (auto denied = CheckToken(req)) return *denied;
@@ -175,6 +187,52 @@ class Router {
                                : "missing bearer token: send 'Authorization: Bearer <token>'");
     r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"gyrosyn\"");
     return r;
+  }
+
+  /// The results page (docs/service.md#results-page). "/", "/jobs/<id>" and "/compare" answer
+  /// the shell index.html, which holds no data, and /ui/shell.js is its loader: both are public,
+  /// so that a browser can load them and ask for the token. The application (/ui/app.js,
+  /// /ui/app.css) and every /v1/jobs* request need the token when one is set. nullopt: not a
+  /// page route.
+  std::optional<Response> WebPage(const Request& req) const {
+    const std::string& p = req.path;
+    std::string file;
+    bool needs_token = true;
+    if (p == "/" || p == "/compare" ||
+        (p.rfind("/jobs/", 0) == 0 && p.size() > 6 && p.find('/', 6) == std::string::npos)) {
+      file = "index.html";
+      needs_token = false;
+    } else if (p == "/ui/shell.js") {
+      file = "shell.js";
+      needs_token = false;
+    } else if (p == "/ui/app.js" || p == "/ui/app.css") {
+      file = p.substr(4);
+    } else {
+      return std::nullopt;
+    }
+    if (req.method != "GET" && req.method != "HEAD") return MethodNotAllowed(req, "GET, HEAD");
+    if (needs_token) {
+      if (auto denied = CheckToken(req)) return *denied;
+    }
+    for (const http_internal::WebFile& f : http_internal::WebFiles()) {
+      if (f.name != file) continue;
+      Response r;
+      r.status = 200;
+      r.content_type = ContentTypeOf(file);
+      r.body = std::string(f.body);
+      // The page builds every element from text (no inline script or style), so the policy
+      // allows scripts and styles only from this server and the blob: URLs the loader makes of
+      // what it fetched with the token.
+      r.headers.emplace_back("Content-Security-Policy",
+                             "default-src 'none'; script-src 'self' blob:; style-src 'self' "
+                             "blob:; img-src 'self' blob:; connect-src 'self'; form-action "
+                             "'none'; frame-ancestors 'none'; base-uri 'none'");
+      r.headers.emplace_back("X-Content-Type-Options", "nosniff");
+      r.headers.emplace_back("Referrer-Policy", "no-referrer");
+      r.headers.emplace_back("X-Frame-Options", "DENY");
+      return r;
+    }
+    return ErrorResponse(404, "no page file " + Quote(file));
   }
 
   static std::optional<Response> CheckId(const std::string& id) {

@@ -43,6 +43,10 @@ struct SimulationSettings {
   std::vector<FieldError> Check() const;  ///< fields named "simulation.*"
 };
 
+/// The values of the job key `synthesis.solver`: the registered SDP solvers, then the structured
+/// ones ("fast", "fast-barrier").
+std::vector<std::string> JobSolverNames();
+
 enum class TuningAlgorithm { kBobyqa, kCobyla, kSbplx, kNelderMead };
 /// "bobyqa" | "cobyla" | "sbplx" | "neldermead".
 std::string ToString(TuningAlgorithm algorithm);

@@ -93,6 +93,10 @@ struct JobRecord {
   std::string error;  ///< failed / cancelled: why
   int attempts = 0;   ///< how many times a worker started it
   std::string rotor_source;
+  std::string rotor_name;  ///< the `name` in the rotor file (e.g. "mbc500"); empty when unknown
+  /// {modes_per_plane, grid_points, solver} of the job (the columns of a job list); null when
+  /// job.json is unreadable.
+  nlohmann::json parameters;
   JobProgress progress;
   double submitted_at = 0.0;  ///< Unix time, s
   double started_at = 0.0;    ///< 0 = not started
@@ -101,8 +105,8 @@ struct JobRecord {
   nlohmann::json result;
   std::vector<std::string> artefacts;  ///< names present on disk
 
-  /// The GET /v1/jobs/{id} body: id, status, attempts, progress, timings, error, result,
-  /// artefacts.
+  /// The GET /v1/jobs/{id} body: id, status, attempts, rotor, rotor_name, parameters, progress,
+  /// timings, error, result, artefacts.
   nlohmann::json ToJson() const;
 };
 
@@ -189,6 +193,9 @@ class JobService {
   CancelOutcome Cancel(const std::string& id, double wait_seconds = 5.0);
   /// Path of an artefact of a job, when `name` is in the whitelist and the file exists.
   std::optional<std::string> ArtefactPath(const std::string& id, const std::string& name) const;
+  /// The values a job's `rotor` key may name on this server: "mbc500", "mbc500_heavy", then the
+  /// rotor files NAME.toml in rotors_dir (sorted; names the rule above accepts).
+  std::vector<std::string> RotorNames() const;
 
   ServiceHealth Health() const;
   /// Blocks until no job is queued or running (true) or `timeout_seconds` passed (false).

@@ -9,6 +9,9 @@
 //   GET    /v1/jobs/{id}/{artefact}  one of JobArtefactNames()
 //   DELETE /v1/jobs/{id}             cancel (200 cancelled, 202 still stopping, 409 finished)
 //   GET    /v1/health                counts; never needs the token
+//   GET    /v1/catalog               {rotors, solvers} a job may name (for the page's form)
+//   GET    /, /jobs/{id}, /compare   the results page: a shell without data (public) that loads
+//   GET    /ui/shell.js              (public) and then /ui/app.js, /ui/app.css (need the token)
 // Every error is JSON {"error": "..."}: 400 bad job (the CLI's message) or malformed request,
 // 401 token, 404 unknown route / job / artefact, 405 method, 408 request not received in time,
 // 409, 413 body too large, 415 media type, 429 queue full, 431 head too large, 503 busy or
