@@ -33,11 +33,16 @@ foreach(module model solvers synthesis)
   endforeach()
 endforeach()
 # The service tests speak HTTP to `gyrosyn serve` with cpp-httplib's client.
-foreach(http_test serve_test hostile_service_test)
+foreach(http_test serve_test hostile_service_test web_page_test)
   if(TARGET ${http_test})
     target_link_libraries(${http_test} PRIVATE PkgConfig::HTTPLIB)
   endif()
 endforeach()
+# The results page in a browser keeps its screenshots and DOM dumps here.
+if(TARGET web_page_test)
+  target_compile_definitions(web_page_test PRIVATE
+    GYROSYN_TEST_ARTEFACTS_DIR="${PROJECT_BINARY_DIR}/test-artefacts")
+endif()
 # Install into a temporary prefix and build a consumer project against the package.
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}

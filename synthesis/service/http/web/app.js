@@ -353,7 +353,8 @@
       });
     const quickForm = el(
       'form',
-      { id: 'quick-form' },
+      // novalidate: the server checks the values and its message names the job key.
+      { id: 'quick-form', novalidate: true },
       el('h3', {}, 'Shipped rotor'),
       el(
         'p',
