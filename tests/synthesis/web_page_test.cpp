@@ -637,5 +637,63 @@ TEST_F(WebPageTest, CompareTwoJobsAndCancelOne) {
   client->Delete(("/v1/jobs/" + running).c_str());
 }
 
+// The page's routes over plain HTTP (no browser needed).
+TEST(WebPageRoutes, ShellAssetsCatalogAndJobColumns) {
+  ScopedTempDir dir("web_routes");
+  ServerProcess server({"--jobs-dir", dir.path() + "/jobs", "--workers", "1", "--rotors-dir",
+                        std::string(GYROSYN_SOURCE_DIR) + "/model/rotors"},
+                       dir.path() + "/serve.log");
+  ASSERT_TRUE(server.ok());
+  auto c = server.Client();
+  for (const char* path : {"/", "/jobs/0123456789abcdef", "/compare"}) {
+    auto r = c->Get(path);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << path;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "text/html; charset=utf-8") << path;
+    EXPECT_NE(r->body.find("<script src=\"/ui/shell.js\" defer></script>"), std::string::npos);
+    const std::string csp = r->get_header_value("Content-Security-Policy");
+    EXPECT_NE(csp.find("script-src 'self' blob:"), std::string::npos) << csp;
+    EXPECT_EQ(csp.find("unsafe-inline"), std::string::npos) << csp;
+    EXPECT_EQ(r->get_header_value("X-Content-Type-Options"), "nosniff");
+  }
+  // The embedded files are the ones in the source tree, byte for byte.
+  for (const char* file : {"shell.js", "app.js", "app.css"}) {
+    auto r = c->Get((std::string("/ui/") + file).c_str());
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << file;
+    EXPECT_EQ(r->body, ReadFile(fs::path(GYROSYN_SOURCE_DIR) / "synthesis/service/http/web" / file))
+        << file;
+  }
+  EXPECT_EQ(c->Get("/ui/app.js")->get_header_value("Content-Type"),
+            "text/javascript; charset=utf-8");
+  EXPECT_EQ(c->Get("/ui/index.html")->status, 404);
+  EXPECT_EQ(c->Get("/ui/../app.js")->status, 404);
+  EXPECT_EQ(c->Get("/jobs/a/b")->status, 404);
+  EXPECT_EQ(c->Get("/jobs/")->status, 404);
+  EXPECT_EQ(c->Post("/", "x", "text/plain")->status, 405);
+  EXPECT_EQ(c->Head("/")->status, 200);
+
+  const json catalog = json::parse(c->Get("/v1/catalog")->body);
+  EXPECT_EQ(catalog["rotors"], json({"mbc500", "mbc500_heavy", "amb_compressor.toml", "mbc500.toml",
+                                     "mbc500_heavy.toml"}));
+  for (const char* solver : {"ipopt", "newton", "fast"}) {
+    EXPECT_NE(std::find(catalog["solvers"].begin(), catalog["solvers"].end(), json(solver)),
+              catalog["solvers"].end())
+        << solver;
+  }
+  EXPECT_EQ(c->Post("/v1/catalog", "{}", "application/json")->status, 405);
+
+  // The list columns: rotor name and parameters in every status, from submission on.
+  json job = serve_test::SmallJob();
+  job["rotor"] = "amb_compressor.toml";
+  const std::string id = serve_test::Submit(*c, job);
+  const json s = json::parse(c->Get(("/v1/jobs/" + id).c_str())->body);
+  EXPECT_EQ(s["rotor"], "amb_compressor.toml");
+  EXPECT_EQ(s["rotor_name"], "amb_compressor");
+  EXPECT_EQ(s["parameters"],
+            json({{"modes_per_plane", 2}, {"grid_points", 5}, {"solver", "fast"}}));
+  c->Delete(("/v1/jobs/" + id).c_str());
+}
+
 }  // namespace
 }  // namespace gyrosyn
