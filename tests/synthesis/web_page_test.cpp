@@ -620,11 +620,8 @@ TEST_F(WebPageTest, CompareTwoJobsAndCancelOne) {
   browser_->Screenshot(ArtefactDir() / "compare.png");
 
   // Cancel: a long job keeps the only worker busy; the one queued behind it is cancelled from
-  // its page.
-  json slow = serve_test::SmallJob(401);
-  slow["synthesis"]["solver"] = "ipopt";
-  slow["reduction"]["modes_per_plane"] = 3;
-  const std::string running = serve_test::Submit(*client, slow);
+  // its page, then the running one from its page (which shows the solver's progress).
+  const std::string running = serve_test::Submit(*client, serve_test::SmallJob(400));
   const std::string queued = serve_test::Submit(*client, serve_test::SmallJob());
   browser_->Navigate(base_ + "/jobs/" + queued);
   ASSERT_TRUE(
@@ -634,7 +631,17 @@ TEST_F(WebPageTest, CompareTwoJobsAndCancelOne) {
                           20, "the queued job with its cancel button"));
   ASSERT_TRUE(browser_->Click("#cancel"));
   EXPECT_EQ(WaitForFinal(20), "cancelled");
-  client->Delete(("/v1/jobs/" + running).c_str());
+
+  browser_->Navigate(base_ + "/jobs/" + running);
+  ASSERT_TRUE(
+      browser_->WaitUntil("document.querySelector('#status-text') &&"
+                          " /^running: solving \\(.*iteration [1-9]/.test("
+                          "document.querySelector('#status-text').textContent)",
+                          60, "the running job's progress"));
+  browser_->Screenshot(ArtefactDir() / "running.png");
+  ASSERT_TRUE(browser_->Click("#cancel"));
+  EXPECT_EQ(WaitForFinal(30), "cancelled");
+  EXPECT_NE(browser_->Text("#job-error").find("cancelled by request"), std::string::npos);
 }
 
 // The page's routes over plain HTTP (no browser needed).

@@ -142,7 +142,7 @@
     let s = 'running: ' + (p.stage || '');
     if (p.stage === 'solving' && p.iteration) {
       s += ' (' + (p.phase ? p.phase + ' ' : '') + 'iteration ' + p.iteration;
-      if (isNum(p.gap) && p.gap > 0) s += ', gap ' + short(p.gap, 3);
+      if (isNum(p.gap) && p.gap > 0) s += ', gap ' + p.gap.toExponential(2);
       s += ')';
     }
     return s;
@@ -409,7 +409,9 @@
       el(
         'tbody',
         {},
-        rows.map(([k, v, cellId]) =>
+        rows
+          .filter(([, v]) => v !== undefined && v !== null && v !== '')
+          .map(([k, v, cellId]) =>
           el('tr', {}, el('th', {}, k), el('td', { id: cellId }, v === undefined || v === null ? '' : String(v)))
         )
       )
