@@ -282,6 +282,21 @@ class Browser {
     std::ofstream(path, std::ios::binary) << Base64Decode(shot.value("data", ""));
   }
 
+  /// Puts `path` into an <input type=file> as a user's file choice would (the change event
+  /// fires).
+  bool SetFile(const std::string& selector, const std::string& path) {
+    const json handle =
+        Page("Runtime.evaluate",
+             {{"expression", "document.querySelector(" + json(selector).dump() + ")"}});
+    if (handle.is_null() || !handle["result"].contains("objectId")) {
+      ADD_FAILURE() << "no file input " << selector;
+      return false;
+    }
+    return !Page("DOM.setFileInputFiles",
+                 {{"files", {path}}, {"objectId", handle["result"]["objectId"]}})
+                .is_null();
+  }
+
   std::string Dom() {
     const json v = Eval("document.documentElement.outerHTML");
     return v.is_string() ? v.get<std::string>() : "";
@@ -464,6 +479,22 @@ TEST_F(WebPageTest, BadJobShowsTheServersMessage) {
                                   "the validation message"));
   EXPECT_EQ(browser_->Text("#submit-error"), expected);
   EXPECT_EQ(browser_->Eval("location.pathname"), json("/"));
+
+  // An uploaded job file goes the same way.
+  const std::string upload = "[reduction]\nmodes_per_plane = 2\n\n[synthesis]\nrate = -1\n";
+  const std::string upload_path = dir_.path() + "/upload.toml";
+  std::ofstream(upload_path) << upload;
+  auto direct_upload = client->Post("/v1/jobs", upload, "application/toml");
+  ASSERT_TRUE(direct_upload);
+  ASSERT_EQ(direct_upload->status, 400);
+  ASSERT_TRUE(browser_->SetFile("#job-file", upload_path));
+  ASSERT_TRUE(
+      browser_->WaitUntil("document.querySelector('#job-text').value === " + json(upload).dump(),
+                          10, "the uploaded file in the text area"));
+  ASSERT_TRUE(browser_->Click("#submit-file"));
+  ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#submit-error').textContent === " +
+                                      json(json::parse(direct_upload->body)["error"]).dump(),
+                                  20, "the upload's validation message"));
   // A value the quick form lets through is refused by the server with its own message.
   ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#quick-solver option[value=fast]')", 20,
                                   "the solver list"));
