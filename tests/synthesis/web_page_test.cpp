@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -102,6 +103,7 @@ class Browser {
     pid_ = ::fork();
     if (pid_ == 0) {
       ::setpgid(0, 0);
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a test that dies takes its browser with it
       // fds 3 and 4 as Chromium expects them; dup first so that no pipe end is overwritten.
       const int in = ::fcntl(to_chrome[0], F_DUPFD, 10);
       const int out = ::fcntl(from_chrome[1], F_DUPFD, 10);

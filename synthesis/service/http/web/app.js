@@ -444,7 +444,9 @@
 
     let shownArtefacts = '';
     let shownParams = false;
+    let timer = null;
     async function refresh() {
+      clearTimeout(timer);
       let job;
       try {
         job = (await api('GET', '/v1/jobs/' + id)).data;
@@ -495,7 +497,7 @@
         shownParams = true;
         renderParameters(id, paramsBox);
       }
-      if (job.status === 'queued' || job.status === 'running') setTimeout(refresh, 700);
+      if (job.status === 'queued' || job.status === 'running') timer = setTimeout(refresh, 700);
     }
     await refresh();
   }
