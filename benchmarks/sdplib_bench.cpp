@@ -30,6 +30,7 @@
 
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/output.h"
 
 namespace {

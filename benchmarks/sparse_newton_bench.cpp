@@ -28,6 +28,7 @@
 
 #include "../tests/solvers/sparse_problems.h"
 #include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/output.h"
 
 namespace {

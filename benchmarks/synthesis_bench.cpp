@@ -25,6 +25,7 @@
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
 #include "gyrosyn/synthesis/output.h"
 

@@ -3,13 +3,16 @@
 // format, runs the program there (fork + exec with an argument vector, no shell, stdout and
 // stderr captured to a file, OMP_NUM_THREADS=OPENBLAS_NUM_THREADS=1), enforces the time limit and
 // the cancel flag by killing the child, parses objective, status, iterations, the solver's own
-// time and the solution, and removes the folder.
+// time and the solution, and removes the folder. The program runs under a supervisor process
+// (RunProgram) so that it never outlives gyrosyn and its folder goes with it even when gyrosyn
+// is killed (SIGKILL, SIGTERM); folders left by a machine crash are removed by the next solve.
 //
-// Conventions (SPEC §7, SDPA primal = min cᵀx s.t. Σ x_i F_i − F0 ⪰ 0):
+// Conventions (docs/formats.md, SDPA primal = min cᵀx s.t. Σ x_i F_i − F0 ⪰ 0):
 //  - CSDP solves this as its *dual*: "Dual objective value" is cᵀx, "Primal objective value" is
 //    tr(F0 Y). Return codes: 0 solved, 1 "primal infeasible" (CSDP's primal = our dual, so our
 //    problem is UNBOUNDED), 2 "dual infeasible" (our problem is INFEASIBLE), 3 partial success
-//    (kInaccurate), 4 iteration limit and 5–9 numerical failures (kError). The solution file holds
+//    (kInaccurate), 4 iteration limit (kIterationLimit) and 5–9 numerical failures
+//    (kNumericalError). The solution file holds
 //    y = x on its first line, then "1 b i j v" (Z = F(x)) and "2 b i j v" (X = our dual Y).
 //  - SDPA uses the same convention as we do: phase pdOPT → optimal; pFEAS, dFEAS, pdFEAS →
 //    inaccurate; pUNBD, pFEAS_dINF → unbounded; dUNBD, pINF_dFEAS, pdINF → infeasible;
@@ -26,8 +29,11 @@
 // SdpResult::seconds is the solver's own solve time where it prints one (SDPA "main loop
 // time", DSDP "DSDP Solve Time"), else the wall time of the process (CSDP).
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -80,14 +86,66 @@ std::string FindOnPath(const std::string& program) {
   return "";
 }
 
-/// A private temporary folder, removed with everything in it on destruction.
+constexpr const char* kTempPrefix = "gyrosyn-sdp-";
+
+/// Removes the regular files directly inside `dir`, then `dir` itself, with system calls only
+/// (open, getdents64, unlinkat, rmdir): safe in a child forked from a multi-threaded process.
+/// The programs write only plain files into their folder.
+void RemoveFlatDirectory(const char* dir) {
+  const int fd = ::open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    alignas(8) char buffer[4096];
+    for (;;) {
+      const long n = ::syscall(SYS_getdents64, fd, buffer, sizeof buffer);
+      if (n <= 0) break;
+      for (long at = 0; at < n;) {
+        // struct linux_dirent64 { u64 d_ino; s64 d_off; u16 d_reclen; u8 d_type; char d_name[]; }
+        unsigned short reclen = 0;
+        std::memcpy(&reclen, buffer + at + 16, sizeof reclen);
+        const char* name = buffer + at + 19;
+        if (std::strcmp(name, ".") != 0 && std::strcmp(name, "..") != 0) ::unlinkat(fd, name, 0);
+        at += reclen;
+      }
+    }
+    ::close(fd);
+  }
+  ::rmdir(dir);
+}
+
+/// Removes temporary folders of earlier runs whose process is gone (killed before it could
+/// clean up): gyrosyn-sdp-<pid>-XXXXXX in `base`, owned by this user, <pid> not running.
+void RemoveStaleFolders(const std::filesystem::path& base) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(base, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kTempPrefix, 0) != 0) continue;
+    const std::string rest = name.substr(std::strlen(kTempPrefix));
+    const size_t dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos) continue;
+    char* end = nullptr;
+    const long pid = std::strtol(rest.c_str(), &end, 10);
+    if (end != rest.c_str() + dash || pid <= 0) continue;
+    struct stat info;
+    if (::lstat(entry.path().c_str(), &info) != 0 || !S_ISDIR(info.st_mode) ||
+        info.st_uid != ::getuid()) {
+      continue;
+    }
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or unknown)
+    std::filesystem::remove_all(entry.path(), ec);
+  }
+}
+
+/// A private temporary folder gyrosyn-sdp-<pid>-XXXXXX, removed with everything in it on
+/// destruction. Creating one first removes the stale folders of dead processes.
 class TempDir {
  public:
   TempDir() {
     std::error_code ec;
     std::filesystem::path base = std::filesystem::temp_directory_path(ec);
     if (ec) base = "/tmp";
-    std::string pattern = (base / "gyrosyn-sdp-XXXXXX").string();
+    RemoveStaleFolders(base);
+    std::string pattern =
+        (base / (std::string(kTempPrefix) + std::to_string(::getpid()) + "-XXXXXX")).string();
     std::vector<char> buffer(pattern.begin(), pattern.end());
     buffer.push_back('\0');
     if (::mkdtemp(buffer.data()) != nullptr) path_ = buffer.data();
@@ -119,12 +177,20 @@ struct ProcessOutcome {
 };
 
 /// Runs `program` with `args` in `cwd`, stdout+stderr into `log_path`; polls the time limit
-/// (seconds, 0 = none) and the cancel flag, killing the child when either trips.
+/// (seconds, 0 = none) and the cancel flag, stopping the program when either trips.
+///
+/// The program never outlives this process, and its folder `cwd` is removed when this process
+/// dies first: it runs under a small supervisor, a forked child S of this thread (no exec, only
+/// system calls) with PR_SET_PDEATHSIG = SIGTERM. S forks the program C (PR_SET_PDEATHSIG =
+/// SIGKILL on S's death) and waits for it or for SIGTERM/SIGINT/SIGHUP: the signal comes from
+/// the kernel when this thread dies (killed, crashed, exited), or from here to stop C (time
+/// limit, cancel). S then kills C, removes `cwd` if this process is gone, and exits; C's wait
+/// status reaches this process through a pipe.
 ProcessOutcome RunProgram(const std::string& program, const std::vector<std::string>& args,
                           const std::string& cwd, const std::string& log_path, double time_limit,
                           const std::atomic<bool>* cancel) {
   ProcessOutcome outcome;
-  // Everything the child needs is prepared before fork(): after it only async-signal-safe calls.
+  // Everything the children need is prepared before fork(): after it only system calls.
   std::vector<std::string> argv_storage;
   argv_storage.push_back(program);
   argv_storage.insert(argv_storage.end(), args.begin(), args.end());
@@ -147,6 +213,7 @@ ProcessOutcome RunProgram(const std::string& program, const std::vector<std::str
   std::vector<char*> envp;
   for (std::string& e : env_storage) envp.push_back(e.data());
   envp.push_back(nullptr);
+  const char* dir = cwd.c_str();
 
   const int log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
   if (log_fd < 0) {
@@ -154,31 +221,88 @@ ProcessOutcome RunProgram(const std::string& program, const std::vector<std::str
     return outcome;
   }
   const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    outcome.error = std::string("fork failed: ") + std::strerror(errno);
+  int status_pipe[2] = {-1, -1};
+  if (::pipe2(status_pipe, O_CLOEXEC) != 0) {
+    outcome.error = std::string("pipe failed: ") + std::strerror(errno);
     ::close(log_fd);
     if (null_fd >= 0) ::close(null_fd);
     return outcome;
   }
-  if (pid == 0) {
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    if (null_fd >= 0) ::dup2(null_fd, STDIN_FILENO);
-    ::dup2(log_fd, STDOUT_FILENO);
-    ::dup2(log_fd, STDERR_FILENO);
-    ::execve(argv[0], argv.data(), envp.data());
-    ::_exit(127);
+  // The supervisor's signals are blocked from before the fork (no window in which a signal
+  // would take its default action), and restored for the program and in this thread.
+  sigset_t supervised, previous;
+  sigemptyset(&supervised);
+  sigaddset(&supervised, SIGTERM);
+  sigaddset(&supervised, SIGINT);
+  sigaddset(&supervised, SIGHUP);
+  sigaddset(&supervised, SIGCHLD);
+  ::pthread_sigmask(SIG_BLOCK, &supervised, &previous);
+  const pid_t parent = ::getpid();
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t supervisor = ::fork();
+  if (supervisor == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) {  // the parent died before prctl
+      RemoveFlatDirectory(dir);
+      ::_exit(125);
+    }
+    // Its own process group: a terminal's Ctrl-C reaches this process only, whose death then
+    // stops the program through PR_SET_PDEATHSIG (and the folder is removed).
+    ::setpgid(0, 0);
+    ::signal(SIGCHLD, SIG_DFL);
+    ::close(status_pipe[0]);
+    const pid_t self = ::getpid();
+    const pid_t child = ::fork();
+    if (child == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (::getppid() != self) ::_exit(125);
+      ::sigprocmask(SIG_SETMASK, &previous, nullptr);
+      if (::chdir(dir) != 0) ::_exit(126);
+      if (null_fd >= 0) ::dup2(null_fd, STDIN_FILENO);
+      ::dup2(log_fd, STDOUT_FILENO);
+      ::dup2(log_fd, STDERR_FILENO);
+      ::execve(argv[0], argv.data(), envp.data());
+      ::_exit(127);
+    }
+    int status = 0;
+    if (child < 0) ::_exit(124);
+    for (;;) {
+      const struct timespec period = {0, 100000000};  // also poll: a signal may be missed
+      const int sig = ::sigtimedwait(&supervised, nullptr, &period);
+      const bool orphaned = ::getppid() != parent;
+      if (sig == SIGTERM || sig == SIGINT || sig == SIGHUP || orphaned) {
+        ::kill(child, SIGKILL);
+        while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+        }
+        if (orphaned || ::getppid() != parent) RemoveFlatDirectory(dir);
+        ::_exit(123);
+      }
+      if (::waitpid(child, &status, WNOHANG) == child) {
+        ssize_t written;
+        do {
+          written = ::write(status_pipe[1], &status, sizeof status);
+        } while (written < 0 && errno == EINTR);
+        ::_exit(0);
+      }
+    }
   }
+  ::pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   ::close(log_fd);
   if (null_fd >= 0) ::close(null_fd);
+  ::close(status_pipe[1]);
+  if (supervisor < 0) {
+    outcome.error = std::string("fork failed: ") + std::strerror(errno);
+    ::close(status_pipe[0]);
+    return outcome;
+  }
   outcome.started = true;
 
-  int status = 0;
+  int supervisor_status = 0;
   auto sleep = std::chrono::microseconds(200);
+  bool stop_sent = false;
   for (;;) {
-    const pid_t done = ::waitpid(pid, &status, WNOHANG);
-    if (done == pid) break;
+    const pid_t done = ::waitpid(supervisor, &supervisor_status, WNOHANG);
+    if (done == supervisor) break;
     if (done < 0 && errno != EINTR) {
       outcome.error = std::string("waitpid failed: ") + std::strerror(errno);
       break;
@@ -187,19 +311,31 @@ ProcessOutcome RunProgram(const std::string& program, const std::vector<std::str
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const bool cancelled = cancel != nullptr && cancel->load();
     const bool timed_out = time_limit > 0.0 && elapsed > time_limit;
-    if (cancelled || timed_out) {
+    if ((cancelled || timed_out) && !stop_sent) {
       outcome.cancelled = cancelled;
       outcome.timed_out = timed_out && !cancelled;
-      ::kill(pid, SIGKILL);
-      while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-      }
-      break;
+      ::kill(supervisor, SIGTERM);  // the supervisor kills the program and exits
+      stop_sent = true;
     }
     std::this_thread::sleep_for(sleep);
     sleep = std::min(sleep * 2, std::chrono::microseconds(20000));
   }
   outcome.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  int status = 0;
+  ssize_t got;
+  do {
+    got = ::read(status_pipe[0], &status, sizeof status);
+  } while (got < 0 && errno == EINTR);
+  ::close(status_pipe[0]);
+  if (got != static_cast<ssize_t>(sizeof status)) {
+    if (!stop_sent && outcome.error.empty()) {
+      outcome.error = "the supervisor of " + program + " failed (wait status " +
+                      std::to_string(supervisor_status) + ")";
+      outcome.started = false;
+    }
+    return outcome;
+  }
   if (WIFEXITED(status)) {
     outcome.exited = true;
     outcome.exit_code = WEXITSTATUS(status);
@@ -376,46 +512,52 @@ class ExternalSdpSolver final : public SdpSolver {
     result.backend = name_;
     result.dual_objective = kNaN;
     result.errors = {kNaN, kNaN, kNaN, kNaN};
-    auto fail = [&](const std::string& message) {
-      result.status = SdpStatus::kError;
+    auto fail = [&](SdpStatus status, const std::string& message) {
+      result.status = status;
       result.message = message;
       return result;
     };
     const std::string program = FindOnPath(program_);
-    if (program.empty()) return fail("program '" + program_ + "' not found on PATH");
+    if (program.empty()) {
+      return fail(SdpStatus::kUnavailable, "program '" + program_ + "' not found on PATH");
+    }
+    result.details["program"] = program;
     TempDir dir;
-    if (!dir.ok())
-      return fail(std::string("cannot create a temporary folder: ") + std::strerror(errno));
+    if (!dir.ok()) {
+      return fail(SdpStatus::kUnavailable,
+                  std::string("cannot create a temporary folder: ") + std::strerror(errno));
+    }
     {
       std::ofstream out(dir.File("problem.dat-s"), std::ios::binary);
       WriteSdpa(problem, out);
-      if (!out.good()) return fail("cannot write " + dir.File("problem.dat-s"));
+      if (!out.good()) {
+        return fail(SdpStatus::kUnavailable, "cannot write " + dir.File("problem.dat-s"));
+      }
     }
     Invocation invocation;
     std::string error;
-    if (!Prepare(options, dir, &invocation, &error)) return fail(error);
+    if (!Prepare(options, dir, &invocation, &error)) {
+      return fail(SdpStatus::kInvalidProblem, error);
+    }
 
     const ProcessOutcome run = RunProgram(program, invocation.args, dir.path(), dir.File("log.txt"),
                                           options.time_limit, options.cancel);
     const std::string log = ReadText(dir.File("log.txt"));
     if (options.verbose) std::fprintf(stderr, "%s", log.c_str());
     result.seconds = run.wall_seconds;
-    if (!run.started) return fail(run.error);
-    if (run.cancelled) {
-      result.status = SdpStatus::kCancelled;
-      result.message = "cancelled";
-      return result;
-    }
+    if (!run.started) return fail(SdpStatus::kUnavailable, run.error);
+    if (run.cancelled) return fail(SdpStatus::kCancelled, "cancelled");
     if (run.timed_out) {
-      return fail("time limit of " + FormatReal(options.time_limit) + " s reached; " + program_ +
-                  " was killed");
+      return fail(SdpStatus::kTimeLimit, "time limit of " + FormatReal(options.time_limit) +
+                                             " s reached; " + program_ + " was killed");
     }
     if (!run.exited) {
-      return fail(program_ + " was killed by signal " + std::to_string(run.signal));
+      return fail(SdpStatus::kNumericalError,
+                  program_ + " was killed by signal " + std::to_string(run.signal));
     }
     if (run.exit_code == 126 || run.exit_code == 127) {
-      return fail("could not execute " + program + " (exit code " + std::to_string(run.exit_code) +
-                  ")");
+      return fail(SdpStatus::kUnavailable, "could not execute " + program + " (exit code " +
+                                               std::to_string(run.exit_code) + ")");
     }
     Parse(problem, options, dir, invocation, run, log, &result);
     if (result.status == SdpStatus::kOptimal || result.status == SdpStatus::kInaccurate) {
@@ -427,7 +569,7 @@ class ExternalSdpSolver final : public SdpSolver {
       // Iterates of infeasible/unbounded/failed runs are not solutions.
       result.x.resize(0);
       result.Z.clear();
-      if (result.status != SdpStatus::kError) {
+      if (result.status == SdpStatus::kInfeasible || result.status == SdpStatus::kUnbounded) {
         result.objective = result.status == SdpStatus::kInfeasible
                                ? std::numeric_limits<double>::infinity()
                                : -std::numeric_limits<double>::infinity();
@@ -452,7 +594,7 @@ class ExternalSdpSolver final : public SdpSolver {
              const Invocation& invocation, const ProcessOutcome& run, const std::string& log,
              SdpResult* result) const {
     if (name_ == "csdp") return ParseCsdp(problem, dir, invocation, run, log, result);
-    if (name_ == "sdpa") return ParseSdpa(problem, dir, log, result);
+    if (name_ == "sdpa") return ParseSdpa(problem, dir, log, options.max_iterations, result);
     return ParseDsdp(problem, options, dir, invocation, log, result);
   }
 
@@ -520,10 +662,14 @@ class ExternalSdpSolver final : public SdpSolver {
       case 3:
         result->status = SdpStatus::kInaccurate;
         break;
+      case 4:
+        result->status = SdpStatus::kIterationLimit;
+        break;
       default:
-        result->status = SdpStatus::kError;
+        result->status = SdpStatus::kNumericalError;
         break;
     }
+    result->details["csdp_return_code"] = std::to_string(code);
     if (result->status != SdpStatus::kOptimal) {
       result->message = "csdp: " + result->backend_status;
     }
@@ -599,7 +745,7 @@ class ExternalSdpSolver final : public SdpSolver {
   }
 
   static void ParseSdpa(const SdpProblem& problem, const TempDir& dir, const std::string& log,
-                        SdpResult* result) {
+                        int max_iterations, SdpResult* result) {
     const std::string text = ReadText(dir.File("result.txt"));
     const std::string& source = text.empty() ? log : text;
     std::string phase;
@@ -621,11 +767,15 @@ class ExternalSdpSolver final : public SdpSolver {
     } else if (phase == "dUNBD" || phase == "pINF_dFEAS" || phase == "pdINF") {
       result->status = SdpStatus::kInfeasible;
     } else {
-      result->status = SdpStatus::kError;
+      result->status = SdpStatus::kNumericalError;
     }
-    if (result->status != SdpStatus::kOptimal) result->message = "sdpa: " + result->backend_status;
+    if (!phase.empty()) result->details["sdpa_phase"] = phase;
     const double iterations = NumberAfter(source, "Iteration =");
     result->iterations = std::isfinite(iterations) ? static_cast<int>(iterations) : 0;
+    if (result->status == SdpStatus::kNumericalError && result->iterations >= max_iterations) {
+      result->status = SdpStatus::kIterationLimit;
+    }
+    if (result->status != SdpStatus::kOptimal) result->message = "sdpa: " + result->backend_status;
     result->objective = NumberAfter(source, "objValPrimal =");
     result->dual_objective = NumberAfter(source, "objValDual   =");
     const double main_loop = NumberAfter(source, "main loop time =");
@@ -739,9 +889,12 @@ class ExternalSdpSolver final : public SdpSolver {
                std::isfinite(relative_gap) &&
                std::abs(relative_gap) <= std::max(1e-4, options.tolerance)) {
       result->status = SdpStatus::kInaccurate;
+    } else if (reason == "DSDP Terminated Due Maximum Number of Iterations") {
+      result->status = SdpStatus::kIterationLimit;
     } else {
-      result->status = SdpStatus::kError;
+      result->status = SdpStatus::kNumericalError;
     }
+    result->details["dsdp_reason"] = reason;
     if (result->status != SdpStatus::kOptimal) result->message = "dsdp: " + result->backend_status;
     // DSDP maximises −cᵀx.
     result->objective = -NumberAfter(log, "DSDP Solution:");

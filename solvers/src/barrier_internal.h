@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
@@ -60,6 +61,12 @@ class HessianFactorization {
   bool FactorizeAndSolve(const Eigen::VectorXd& rhs, Eigen::VectorXd* d);
   /// H d = rhs again with the factorisation of the last successful FactorizeAndSolve.
   bool Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* d);
+  /// Instead of Evaluate: the primal-dual Newton matrix M(G) of `barrier` (ScaledHessian or
+  /// ScaledHessianSparse, on the path UsesSparse() picks) as H; false if the barrier does not
+  /// provide it. FactorizeAndSolve and Solve then work with M.
+  bool AssembleScaled(LmiBarrier& barrier, const std::vector<Eigen::MatrixXd>& G);
+  /// Diagonal of the matrix of the last Evaluate/AssembleScaled (before FactorizeAndSolve).
+  Eigen::VectorXd Diagonal() const;
 
   /// Path of the last Evaluate, and a description: "linear solver: dense" or "linear solver:
   /// sparse (CHOLMOD, <ordering>, nnz(H) …, nnz(L) …)" (with the reason when sparse was refused).

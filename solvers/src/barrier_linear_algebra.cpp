@@ -166,6 +166,21 @@ bool HessianFactorization::Evaluate(LmiBarrier& barrier, const Eigen::Ref<const 
                  : barrier.Evaluate(x, 0.0, value, gradient, &H_);
 }
 
+bool HessianFactorization::AssembleScaled(LmiBarrier& barrier,
+                                          const std::vector<Eigen::MatrixXd>& G) {
+  factorized_ = false;
+  sparse_ = UsesSparse(barrier);
+  return sparse_ ? barrier.ScaledHessianSparse(G, &Hs_) : barrier.ScaledHessian(G, &H_);
+}
+
+Eigen::VectorXd HessianFactorization::Diagonal() const {
+  if (!sparse_) return H_.diagonal();
+  const int m = static_cast<int>(Hs_.rows());
+  Eigen::VectorXd d(m);
+  for (int c = 0; c < m; ++c) d(c) = Hs_.valuePtr()[Hs_.outerIndexPtr()[c]];  // diagonal first
+  return d;
+}
+
 bool HessianFactorization::FactorizeAndSolve(const Eigen::VectorXd& rhs, Eigen::VectorXd* d) {
   factorized_ = sparse_ ? SolveEquilibratedSparse(&Hs_, rhs, d, &chol_, &scale_)
                         : SolveEquilibrated(&H_, rhs, d, &llt_, &scale_);

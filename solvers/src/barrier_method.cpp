@@ -29,9 +29,68 @@ double MinEigenvalueOfBlocks(const LmiBarrier& barrier, const Eigen::VectorXd& x
   return lambda;
 }
 
+// d is a recession direction of the feasible set with cᵀd < 0: the linear part of every
+// block along d is positive semidefinite.
+bool IsRecessionDirection(const LmiBarrier& barrier, const Eigen::VectorXd& c,
+                          const Eigen::VectorXd& d) {
+  const double norm = d.norm();
+  if (!(norm > 0.0) || !std::isfinite(norm)) return false;
+  const Eigen::VectorXd unit = d / norm;
+  // cᵀd must be clearly negative, not a rounding-level slope along a direction in which the
+  // feasible set is merely unbounded (hinf*: ‖x‖ grows, cᵀx does not).
+  if (!(c.dot(unit) < -1e-6 * c.norm())) return false;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(d.size());
+  for (int j = 0; j < barrier.num_blocks(); ++j) {
+    const Eigen::MatrixXd linear = barrier.BlockValue(j, unit) - barrier.BlockValue(j, zero);
+    const double size = std::max(1.0, linear.norm());
+    if (MinEigenvalue(linear) < -1e-7 * size) return false;
+  }
+  return true;
+}
+
+// A direction d of the lineality space of the LMIs (L_j(d) = 0 for every block) along which
+// cᵀd < 0, or an empty vector. The null space of the barrier Hessian at any strictly feasible x
+// is exactly that space (dᵀ∇²φ d = Σ_j ‖S_j^½ L_j(d) S_j^½‖², S_j ≻ 0): it is read from the
+// eigenvectors of the Jacobi-equilibrated Hessian with tiny eigenvalues, each candidate checked
+// by IsRecessionDirection. With a strictly feasible x, such a d proves unboundedness. Dense
+// (m ≤ 1000), for the failure paths only.
+Eigen::VectorXd LinealityDirection(LmiBarrier& barrier, const Eigen::VectorXd& c,
+                                   const Eigen::VectorXd& x) {
+  const int m = barrier.num_vars();
+  if (m == 0 || m > 1000 || c.norm() == 0.0) return {};
+  double phi = 0.0;
+  Eigen::VectorXd g;
+  Eigen::MatrixXd H;
+  if (!barrier.Evaluate(x, 0.0, &phi, &g, &H)) return {};
+  Eigen::MatrixXd full = H.selfadjointView<Eigen::Lower>();
+  Eigen::VectorXd scale(m);
+  for (int i = 0; i < m; ++i) {
+    scale(i) = full(i, i) > 0.0 && std::isfinite(full(i, i)) ? 1.0 / std::sqrt(full(i, i)) : 1.0;
+  }
+  full = scale.asDiagonal() * full * scale.asDiagonal();
+  if (!full.allFinite()) return {};
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(full);
+  if (eig.info() != Eigen::Success) return {};
+  const double largest = std::max(eig.eigenvalues().cwiseAbs().maxCoeff(), 1e-300);
+  for (int k = 0; k < m && eig.eigenvalues()(k) <= 1e-10 * largest; ++k) {
+    Eigen::VectorXd d = scale.asDiagonal() * eig.eigenvectors().col(k);
+    if (c.dot(d) > 0.0) d = -d;
+    if (c.dot(d) < -1e-8 * c.norm() * d.norm() && IsRecessionDirection(barrier, c, d)) return d;
+  }
+  return {};
+}
+
 // Outcome of one path-following run (phase I or phase II).
 struct PathResult {
-  enum class Status { kConverged, kStopped, kUnbounded, kFailed, kLimit, kCancelled };
+  enum class Status {
+    kConverged,
+    kStopped,
+    kUnbounded,
+    kFailed,
+    kIterationLimit,
+    kTimeLimit,
+    kCancelled
+  };
   Status status = Status::kFailed;
   double t = 0.0;
   int iterations = 0;
@@ -53,11 +112,13 @@ class PathFollower {
   // Follows the central path of t·cᵀx + φ from the strictly feasible *x.
   PathResult Run(LmiBarrier& barrier, const Eigen::VectorXd& c, Eigen::VectorXd* x,
                  const std::string& phase, const std::function<bool(const Eigen::VectorXd&)>& stop,
-                 const std::function<bool(const Eigen::VectorXd&)>& stop_inside = nullptr) {
+                 const std::function<bool(const Eigen::VectorXd&)>& stop_inside = nullptr,
+                 double initial_t = 0.0) {
     PathResult out;
     const double nu = barrier.barrier_parameter();
     const double eps = options_.tolerance;
-    double t = InitialT(barrier, c, *x, nu);
+    double t =
+        initial_t > 0.0 && std::isfinite(initial_t) ? initial_t : InitialT(barrier, c, *x, nu);
     double mu = settings_.initial_mu;
     int outer = 0;
     double t_centred = 0.0;  // t of the last successful centring, and its centre
@@ -74,7 +135,11 @@ class PathFollower {
       }
       if (options_.time_limit > 0.0 &&
           std::chrono::duration<double>(Clock::now() - start_).count() > options_.time_limit) {
-        out.status = PathResult::Status::kLimit;
+        if (t_centred > 0.0) {
+          *x = x_centred;
+          out.t = t_centred;
+        }
+        out.status = PathResult::Status::kTimeLimit;
         out.message = "time limit reached";
         return out;
       }
@@ -84,7 +149,7 @@ class PathFollower {
           *x = x_centred;
           out.t = t_centred;
         }
-        out.status = PathResult::Status::kLimit;
+        out.status = PathResult::Status::kIterationLimit;
         out.message = "iteration limit reached";
         return out;
       }
@@ -107,7 +172,7 @@ class PathFollower {
                      centred.iterations, centred.decrement);
       }
       if (options_.progress) {
-        options_.progress({phase, *iterations_used_, c.dot(*x), nu / t});
+        options_.progress({options_.solve_index, phase, *iterations_used_, c.dot(*x), nu / t});
       }
       switch (centred.status) {
         case CenteringResult::Status::kStopped:
@@ -125,6 +190,16 @@ class PathFollower {
           }
           return out;
         case CenteringResult::Status::kFailed:
+          if (*iterations_used_ >= options_.max_iterations) {
+            // The centring spent the last of the iteration budget: a limit, not a failure.
+            if (t_centred > 0.0) {
+              *x = x_centred;
+              out.t = t_centred;
+            }
+            out.status = PathResult::Status::kIterationLimit;
+            out.message = "iteration limit reached";
+            return out;
+          }
           // Step back to the last centre and take a shorter step in t; give up (keeping the
           // last centre, a usable if inaccurate point) when the step becomes negligible.
           if (t_centred > 0.0 && t / t_centred > 1.05 && ++failures <= 3) {
@@ -278,23 +353,6 @@ class PathFollower {
     return std::max(t, 1e-3 * fallback);
   }
 
-  // d is a recession direction of the feasible set with cᵀd < 0: the linear part of every
-  // block along d is positive semidefinite.
-  static bool IsRecessionDirection(const LmiBarrier& barrier, const Eigen::VectorXd& c,
-                                   const Eigen::VectorXd& d) {
-    const double norm = d.norm();
-    if (!(norm > 0.0) || !std::isfinite(norm)) return false;
-    const Eigen::VectorXd unit = d / norm;
-    if (!(c.dot(unit) < 0.0)) return false;
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(d.size());
-    for (int j = 0; j < barrier.num_blocks(); ++j) {
-      const Eigen::MatrixXd linear = barrier.BlockValue(j, unit) - barrier.BlockValue(j, zero);
-      const double size = std::max(1.0, linear.norm());
-      if (MinEigenvalue(linear) < -1e-7 * size) return false;
-    }
-    return true;
-  }
-
   CenteringSolver& centering_;
   const SdpOptions& options_;
   const BarrierSettings& settings_;
@@ -381,6 +439,50 @@ void FillCertificate(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
       std::abs(result->objective - dual) / (1.0 + std::abs(result->objective) + std::abs(dual));
 }
 
+// The LMIs relaxed by a constant ε: F_j(x) + ε·I. Used when the LMIs have no strictly feasible
+// point (phase I optimum s* = 0 within tolerance): the barrier method then solves the relaxed
+// problem, whose solution violates F(x) ⪰ 0 by at most ε.
+class RelaxedLmiBarrier final : public LmiBarrier {
+ public:
+  RelaxedLmiBarrier(LmiBarrier* base, double epsilon) : base_(base), epsilon_(epsilon) {
+    set_threads(base->threads());
+  }
+  int num_vars() const override { return base_->num_vars(); }
+  int num_blocks() const override { return base_->num_blocks(); }
+  int block_dim(int j) const override { return base_->block_dim(j); }
+  int barrier_parameter() const override { return base_->barrier_parameter(); }
+  Eigen::MatrixXd BlockValue(int j, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    Eigen::MatrixXd value = base_->BlockValue(j, x);
+    value.diagonal().array() += epsilon_;
+    return value;
+  }
+  bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) override {
+    return base_->Evaluate(x, shift + epsilon_, value, gradient, hessian);
+  }
+  using LmiBarrier::Evaluate;
+  const Eigen::MatrixXd& inverse(int j) const override { return base_->inverse(j); }
+  void Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const override {
+    base_->Adjoint(W, out);
+  }
+  int64_t HessianNonzeros() override { return base_->HessianNonzeros(); }
+  const Eigen::SparseMatrix<double>* HessianPattern() override { return base_->HessianPattern(); }
+  bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
+                      Eigen::VectorXd* gradient, Eigen::SparseMatrix<double>* hessian) override {
+    return base_->EvaluateSparse(x, shift + epsilon_, value, gradient, hessian);
+  }
+
+ private:
+  LmiBarrier* base_;
+  double epsilon_;
+};
+
+// The objective ran off: cᵀx fell by 1e6·(1 + |cᵀx0|) below the start of phase II (growth of ‖x‖
+// alone is no evidence: the feasible sets of hinf* are unbounded in directions with cᵀd = 0).
+bool RanOff(const Eigen::VectorXd& c, const Eigen::VectorXd& start, const Eigen::VectorXd& x) {
+  return c.dot(x) < c.dot(start) - 1e6 * (1.0 + std::abs(c.dot(start)));
+}
+
 }  // namespace
 
 SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringSolver& centering,
@@ -388,9 +490,11 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
   const Clock::time_point start = Clock::now();
   SdpResult result;
   result.backend = centering.name();
+  result.details["method"] = "barrier";
+  result.details["centring"] = centering.name();
   const int m = barrier.num_vars();
   if (c.size() != m) {
-    result.status = SdpStatus::kError;
+    result.status = SdpStatus::kInvalidProblem;
     result.message =
         "objective has " + std::to_string(c.size()) + " entries, expected " + std::to_string(m);
     return result;
@@ -398,7 +502,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
   Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
   if (options.warm_start != nullptr) {
     if (options.warm_start->size() != m) {
-      result.status = SdpStatus::kError;
+      result.status = SdpStatus::kInvalidProblem;
       result.message = "warm start has " + std::to_string(options.warm_start->size()) +
                        " entries, expected " + std::to_string(m);
       return result;
@@ -406,7 +510,6 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     x = *options.warm_start;
   }
   int iterations = 0;
-  PathFollower follower(centering, options, settings, start, &iterations);
   auto finish = [&](SdpStatus status, const std::string& message, const std::string& backend) {
     result.status = status;
     result.message = message;
@@ -414,16 +517,24 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     result.iterations = iterations;
     return result;
   };
+  const auto limit_status = [](PathResult::Status status) {
+    return status == PathResult::Status::kTimeLimit ? SdpStatus::kTimeLimit
+                                                    : SdpStatus::kIterationLimit;
+  };
 
   // Phase I: minimise s subject to F_j(x) + s·I ≻ 0, stopping at the first s < 0.
   double phi = 0.0;
-  if (!barrier.Evaluate(x, 0.0, &phi, nullptr, nullptr)) {
+  double relaxation = 0.0;  // ε > 0 when the LMIs have no strictly feasible point
+  std::string relaxation_note;
+  const bool phase1_ran = !barrier.Evaluate(x, 0.0, &phi, nullptr, nullptr);
+  if (phase1_ran) {
     const double lambda = MinEigenvalueOfBlocks(barrier, x);
     if (!std::isfinite(lambda)) {
-      return finish(SdpStatus::kError, "F(x0) is not finite", "");
+      return finish(SdpStatus::kInvalidProblem, "F(x0) is not finite", "");
     }
     ShiftedLmiBarrier shifted(&barrier, x,
                               settings.phase1_box * (1.0 + x.lpNorm<Eigen::Infinity>()));
+    shifted.set_threads(barrier.threads());
     Eigen::VectorXd y(m + 1);
     y.head(m) = x;
     y(m) = -lambda + 1.0 + 0.1 * std::abs(lambda);
@@ -454,7 +565,8 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
       PathFollower weighted(centering, weighted_options, settings, start, &iterations);
       p1 = weighted.Run(shifted, c1w, &y, "phase1", stop, stop_inside);
       if (p1.status != PathResult::Status::kStopped &&
-          p1.status != PathResult::Status::kCancelled) {
+          p1.status != PathResult::Status::kCancelled &&
+          p1.status != PathResult::Status::kTimeLimit) {
         double phi1 = 0.0;
         if (p1.status == PathResult::Status::kUnbounded ||
             !shifted.Evaluate(y, 0.0, &phi1, nullptr, nullptr)) {
@@ -465,6 +577,7 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
     } else {
       p1 = phase1.Run(shifted, c1, &y, "phase1", stop, stop_inside);
     }
+    result.details["phase1_iterations"] = std::to_string(iterations);
     if (p1.status == PathResult::Status::kCancelled) {
       return finish(SdpStatus::kCancelled, p1.message, p1.backend_status);
     }
@@ -478,56 +591,122 @@ SdpResult SolveBarrier(LmiBarrier& barrier, const Eigen::VectorXd& c, CenteringS
       if (p1.status == PathResult::Status::kConverged && bound > 0.0) {
         msg << "infeasible: phase I proves min s subject to F(x) + s·I ⪰ 0 is ≥ " << bound
             << " > 0";
+        result.x.resize(0);
+        result.objective = std::numeric_limits<double>::infinity();
         return finish(SdpStatus::kInfeasible, msg.str(), p1.backend_status);
       }
       if (p1.status == PathResult::Status::kConverged ||
           p1.status == PathResult::Status::kUnbounded) {
-        msg << "no strictly feasible point: phase I optimum s* ∈ [" << bound << ", " << s
-            << "] is zero within tolerance (the LMIs are feasible at most on the boundary)";
-        return finish(SdpStatus::kInfeasible, msg.str(), p1.backend_status);
+        // min s = 0 within tolerance: the LMIs are feasible at most on the boundary (no
+        // interior), or infeasible by less than the tolerance. The barrier method cannot reach
+        // such points; it solves the problem relaxed by ε > s instead, and says so.
+        relaxation = 2.0 * std::max(s, settings.infeasibility_tolerance);
+        msg << "the LMIs have no strictly feasible point (phase I: min s subject to "
+               "F(x) + s·I ⪰ 0 lies in ["
+            << bound << ", " << s
+            << "]); solved the relaxation F(x) + ε·I ⪰ 0 with ε = " << relaxation
+            << ": x may violate F(x) ⪰ 0 by up to ε";
+        relaxation_note = msg.str();
+      } else if (p1.status == PathResult::Status::kIterationLimit ||
+                 p1.status == PathResult::Status::kTimeLimit) {
+        msg << "phase I stopped (s = " << s << "): " << p1.message;
+        result.x.resize(0);
+        return finish(limit_status(p1.status), msg.str(), p1.backend_status);
+      } else {
+        msg << "phase I failed (s = " << s << "): " << p1.message;
+        result.x.resize(0);
+        return finish(SdpStatus::kNumericalError, msg.str(), p1.backend_status);
       }
-      msg << "phase I failed (s = " << s << "): " << p1.message;
-      return finish(SdpStatus::kError, msg.str(), p1.backend_status);
     }
     x = y.head(m);
-    if (!barrier.Evaluate(x, 0.0, &phi, nullptr, nullptr)) {
-      return finish(SdpStatus::kError, "phase I point is not strictly feasible", "");
+    if (relaxation == 0.0 && !barrier.Evaluate(x, 0.0, &phi, nullptr, nullptr)) {
+      return finish(SdpStatus::kNumericalError, "phase I point is not strictly feasible", "");
     }
   }
 
-  // Phase II.
-  const PathResult p2 = follower.Run(barrier, c, &x, "barrier", nullptr);
+  // Phase II (on the relaxed LMIs if they have no interior).
+  RelaxedLmiBarrier relaxed(&barrier, relaxation);
+  LmiBarrier& lmi = relaxation > 0.0 ? static_cast<LmiBarrier&>(relaxed) : barrier;
+  if (relaxation > 0.0 && !lmi.Evaluate(x, 0.0, &phi, nullptr, nullptr)) {
+    return finish(SdpStatus::kNumericalError,
+                  relaxation_note + "; the phase I point is not strictly feasible for it", "");
+  }
+  const Eigen::VectorXd x_start = x;
+  PathFollower follower(centering, options, settings, start, &iterations);
+  const PathResult p2 =
+      follower.Run(lmi, c, &x, "barrier", nullptr, nullptr, phase1_ran ? 0.0 : settings.initial_t);
   result.x = x;
+  const auto note = [&relaxation_note](const std::string& message) {
+    if (relaxation_note.empty()) return message;
+    return message.empty() ? relaxation_note : relaxation_note + "; " + message;
+  };
   if (p2.status == PathResult::Status::kUnbounded) {
     result.objective = c.dot(x);
     return finish(SdpStatus::kUnbounded, p2.message, p2.backend_status);
   }
-  if (p2.t > 0.0) FillCertificate(barrier, c, p2.t, settings.linear_solver, &result);
-  switch (p2.status) {
-    case PathResult::Status::kConverged:
-      // "optimal" needs a usable certificate: a dual Z that satisfies tr(L_i Z) = c_i.
-      if (!(result.errors.primal_infeasibility <= 1e-3)) {
-        return finish(SdpStatus::kInaccurate,
-                      "gap target reached but the dual certificate is inaccurate (ill-conditioned "
-                      "Newton system): ‖A*(Z) − c‖/(1+‖c‖) = " +
-                          std::to_string(result.errors.primal_infeasibility),
-                      p2.backend_status);
-      }
-      return finish(SdpStatus::kOptimal, "", p2.backend_status);
-    case PathResult::Status::kCancelled:
-      return finish(SdpStatus::kCancelled, p2.message, p2.backend_status);
-    case PathResult::Status::kLimit:
-    case PathResult::Status::kFailed: {
-      // Failure late on the path (gap already small) is reduced accuracy, not an error.
-      const double rel_gap = result.duality_gap / std::max(1.0, std::abs(result.objective));
-      if (p2.t > 0.0 && rel_gap <= 1e-4) {
-        return finish(SdpStatus::kInaccurate, p2.message, p2.backend_status);
-      }
-      return finish(SdpStatus::kError, p2.message, p2.backend_status);
-    }
-    default:
-      return finish(SdpStatus::kError, p2.message, p2.backend_status);
+  if (p2.status == PathResult::Status::kCancelled) {
+    return finish(SdpStatus::kCancelled, p2.message, p2.backend_status);
   }
+  if (p2.t > 0.0) FillCertificate(lmi, c, p2.t, settings.linear_solver, &result);
+  if (relaxation > 0.0 && x.size() == m) {
+    // DIMACS measures of the original LMIs, which x may violate by up to ε.
+    double f0_norm2 = 0.0;
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m);
+    for (int j = 0; j < barrier.num_blocks(); ++j) {
+      f0_norm2 += barrier.BlockValue(j, zero).squaredNorm();
+    }
+    result.errors.dual_infeasibility =
+        std::max(0.0, -MinEigenvalueOfBlocks(barrier, x)) / (1.0 + std::sqrt(f0_norm2));
+    result.details["relaxation"] = std::to_string(relaxation);
+  }
+  const bool certified = result.errors.primal_infeasibility <= 1e-3;
+  if (p2.status == PathResult::Status::kConverged && certified) {
+    return relaxation > 0.0 ? finish(SdpStatus::kInaccurate, relaxation_note, p2.backend_status)
+                            : finish(SdpStatus::kOptimal, "", p2.backend_status);
+  }
+  // Not converged, or converged without a dual certificate (tr(L_i Z) = c_i fails). A
+  // direction of the lineality space with cᵀd < 0 proves unboundedness (x is strictly
+  // feasible), so do iterates that ran off along a recession direction (the stopping rule is
+  // relative to |cᵀx|, which then grows without bound: a "converged" run is no evidence).
+  if (const Eigen::VectorXd d = LinealityDirection(lmi, c, x); d.size() == m) {
+    result.objective = c.dot(x);
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "unbounded: the LMIs do not change along a direction d with cᵀd = " << c.dot(d)
+        << " < 0 (Σ d_i F_i = 0), and x is strictly feasible";
+    return finish(SdpStatus::kUnbounded, msg.str(), p2.backend_status);
+  }
+  if (RanOff(c, x_start, x)) {
+    if (IsRecessionDirection(lmi, c, x - x_start)) {
+      result.objective = c.dot(x);
+      return finish(SdpStatus::kUnbounded,
+                    "unbounded: the iterates ran off along a direction d with cᵀd < 0 and "
+                    "Σ d_i F_i ⪰ 0",
+                    p2.backend_status);
+    }
+    return finish(
+        p2.status == PathResult::Status::kConverged ? SdpStatus::kNumericalError
+        : p2.status == PathResult::Status::kFailed  ? SdpStatus::kNumericalError
+                                                    : limit_status(p2.status),
+        note("the iterates ran off (cᵀx = " + std::to_string(c.dot(x)) +
+             ") without a recession certificate" + (p2.message.empty() ? "" : ": " + p2.message)),
+        p2.backend_status);
+  }
+  if (p2.status == PathResult::Status::kConverged) {
+    return finish(SdpStatus::kInaccurate,
+                  note("gap target reached but the dual certificate is inaccurate "
+                       "(ill-conditioned Newton system): ‖A*(Z) − c‖/(1+‖c‖) = " +
+                       std::to_string(result.errors.primal_infeasibility)),
+                  p2.backend_status);
+  }
+  // Failure late on the path (gap already small) is reduced accuracy, not an error.
+  const double rel_gap = result.duality_gap / std::max(1.0, std::abs(result.objective));
+  if (p2.t > 0.0 && rel_gap <= 1e-4) {
+    return finish(SdpStatus::kInaccurate, note(p2.message), p2.backend_status);
+  }
+  const SdpStatus failed = p2.status == PathResult::Status::kFailed ? SdpStatus::kNumericalError
+                                                                    : limit_status(p2.status);
+  return finish(failed, note(p2.message), p2.backend_status);
 }
 
 }  // namespace gyrosyn::solvers

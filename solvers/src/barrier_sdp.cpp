@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gyrosyn/solvers/barrier.h"
+#include "parallel_internal.h"
 
 namespace gyrosyn::solvers {
 
@@ -79,10 +80,19 @@ struct BlockData {
   std::vector<int> hpos;
   std::vector<size_t> row_offset;
 
-  // Workspace.
-  Eigen::MatrixXd F, S, G, P, Q, M;
+  // Workspace of the last evaluation: F, its factor, S = F⁻¹ (dense blocks) or d = F and
+  // s_diag = 1/d (diagonal blocks), the block's gradient contributions per local variable.
+  Eigen::MatrixXd F, S;
   Eigen::LLT<Eigen::MatrixXd> llt;
-  Eigen::VectorXd d, s_diag;
+  Eigen::VectorXd d, s_diag, grad;
+  double logdet = 0.0;
+  bool inside = false;
+};
+
+// Per-thread workspace of the Hessian assembly: G_k = S F_k S from its row cover (P, Q) or a
+// dense product (M).
+struct AssemblyWork {
+  Eigen::MatrixXd G, P, Q, M;
 };
 
 // Greedy row cover of the symmetric pattern given by lower triplets: returns rows R and the
@@ -258,7 +268,17 @@ struct SdpLmiBarrier::Impl {
 
   template <class Sink>
   bool Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
-                Eigen::VectorXd* gradient, Sink* sink);
+                Eigen::VectorXd* gradient, Sink* sink, int threads);
+  // H_ik += Σ_j tr(S_j F_ij S_j F_kj) (lower triangle) with S_j = *S[j] (dense blocks) or
+  // diag(*s[j]) (diagonal blocks). Threads: the rows of H are dealt out (row r to slice
+  // r mod T); each slice adds all blocks' contributions to its rows, in block order.
+  template <class Sink>
+  void Assemble(const std::vector<const Eigen::MatrixXd*>& S,
+                const std::vector<const Eigen::VectorXd*>& s, Sink* sink, int threads) const;
+  // The scalings of ScaledHessian(): pointers to G_j (dense) and diag(G_j) (diagonal blocks).
+  bool Scalings(const std::vector<Eigen::MatrixXd>& G, std::vector<const Eigen::MatrixXd*>* S,
+                std::vector<const Eigen::VectorXd*>* s);
+  std::vector<Eigen::VectorXd> scaling_diagonals;  // workspace of Scalings()
 };
 
 SdpLmiBarrier::SdpLmiBarrier(const SdpProblem& problem) : impl_(std::make_unique<Impl>()) {
@@ -290,7 +310,6 @@ SdpLmiBarrier::SdpLmiBarrier(const SdpProblem& problem) : impl_(std::make_unique
       b.minus_f0 = -Eigen::MatrixXd(in.F0);
       b.F.resize(n, n);
       b.S.resize(n, n);
-      b.G.resize(n, n);
       b.llt = Eigen::LLT<Eigen::MatrixXd>(n);
     }
     b.start.push_back(0);
@@ -352,10 +371,57 @@ Eigen::MatrixXd SdpLmiBarrier::BlockValue(int j, const Eigen::Ref<const Eigen::V
 bool SdpLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
                              double* value, Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) {
   const int m = num_vars();
-  if (!hessian) return impl_->Evaluate<DenseSink>(x, shift, value, gradient, nullptr);
+  if (!hessian) return impl_->Evaluate<DenseSink>(x, shift, value, gradient, nullptr, threads_);
   if (hessian->rows() != m || hessian->cols() != m) hessian->resize(m, m);
   DenseSink sink{hessian->data(), hessian->rows()};
-  return impl_->Evaluate(x, shift, value, gradient, &sink);
+  return impl_->Evaluate(x, shift, value, gradient, &sink, threads_);
+}
+
+bool SdpLmiBarrier::Impl::Scalings(const std::vector<Eigen::MatrixXd>& G,
+                                   std::vector<const Eigen::MatrixXd*>* S,
+                                   std::vector<const Eigen::VectorXd*>* s) {
+  if (G.size() != blocks.size()) return false;
+  S->assign(blocks.size(), nullptr);
+  s->assign(blocks.size(), nullptr);
+  scaling_diagonals.resize(blocks.size());
+  for (size_t j = 0; j < blocks.size(); ++j) {
+    const BlockData& b = blocks[j];
+    if (G[j].rows() != b.dim || G[j].cols() != b.dim || !G[j].allFinite()) return false;
+    if (b.diagonal) {
+      scaling_diagonals[j] = G[j].diagonal();
+      (*s)[j] = &scaling_diagonals[j];
+    } else {
+      (*S)[j] = &G[j];
+    }
+  }
+  return true;
+}
+
+bool SdpLmiBarrier::ScaledHessian(const std::vector<Eigen::MatrixXd>& G, Eigen::MatrixXd* M) {
+  std::vector<const Eigen::MatrixXd*> S;
+  std::vector<const Eigen::VectorXd*> s;
+  if (!impl_->Scalings(G, &S, &s)) return false;
+  const int m = num_vars();
+  M->resize(m, m);
+  DenseSink sink{M->data(), M->rows()};
+  sink.Clear(m);
+  impl_->Assemble(S, s, &sink, threads_);
+  M->triangularView<Eigen::StrictlyUpper>() = M->transpose();
+  return true;
+}
+
+bool SdpLmiBarrier::ScaledHessianSparse(const std::vector<Eigen::MatrixXd>& G,
+                                        Eigen::SparseMatrix<double>* M) {
+  std::vector<const Eigen::MatrixXd*> S;
+  std::vector<const Eigen::VectorXd*> s;
+  if (!impl_->Scalings(G, &S, &s)) return false;
+  HessianPattern();
+  assert(M->isCompressed() && M->rows() == num_vars() &&
+         M->nonZeros() == impl_->pattern.nonZeros());
+  SparseSink sink{M->valuePtr(), M->nonZeros()};
+  sink.Clear(num_vars());
+  impl_->Assemble(S, s, &sink, threads_);
+  return true;
 }
 
 int64_t SdpLmiBarrier::HessianNonzeros() {
@@ -379,54 +445,45 @@ const Eigen::SparseMatrix<double>* SdpLmiBarrier::HessianPattern() {
 bool SdpLmiBarrier::EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
                                    double* value, Eigen::VectorXd* gradient,
                                    Eigen::SparseMatrix<double>* hessian) {
-  if (!hessian) return impl_->Evaluate<SparseSink>(x, shift, value, gradient, nullptr);
+  if (!hessian) return impl_->Evaluate<SparseSink>(x, shift, value, gradient, nullptr, threads_);
   HessianPattern();
   assert(hessian->isCompressed() && hessian->rows() == num_vars() &&
          hessian->nonZeros() == impl_->pattern.nonZeros());
   SparseSink sink{hessian->valuePtr(), hessian->nonZeros()};
-  return impl_->Evaluate(x, shift, value, gradient, &sink);
+  return impl_->Evaluate(x, shift, value, gradient, &sink, threads_);
 }
 
 template <class Sink>
 bool SdpLmiBarrier::Impl::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
-                                   double* value, Eigen::VectorXd* gradient, Sink* sink) {
+                                   double* value, Eigen::VectorXd* gradient, Sink* sink,
+                                   int threads) {
   const int m = problem->num_vars();
   assert(x.size() == m);
-  if (gradient) gradient->setZero(m);
-  if (sink) sink->Clear(m);
-  double phi = 0.0;
   const bool need_inverse = gradient != nullptr || sink != nullptr;
-  for (BlockData& b : blocks) {
+  const int nb = static_cast<int>(blocks.size());
+  // Per block, in parallel (each block writes only its own workspace): F, log det, S = F⁻¹ and
+  // the block's gradient terms. Sums over blocks follow in block order.
+  internal::RunTasks(threads, nb, [&](int j) {
+    BlockData& b = blocks[j];
     const int n = b.dim;
     const int nv = static_cast<int>(b.vars.size());
+    b.inside = false;
+    b.logdet = 0.0;
     if (b.diagonal) {
       b.d = b.minus_f0_diag.array() + shift;
       for (int a = 0; a < n; ++a) {
         for (const auto& [var, v] : b.rows[a]) b.d(a) += x(var) * v;
       }
+      double logdet = 0.0;
       for (int a = 0; a < n; ++a) {
-        if (!(b.d(a) > 0.0)) return false;
-        phi -= std::log(b.d(a));
+        if (!(b.d(a) > 0.0)) return;
+        logdet += std::log(b.d(a));
       }
+      b.logdet = logdet;
+      b.inside = true;
       b.s_diag = b.d.cwiseInverse();
       b.S.diagonal() = b.s_diag;
-      if (gradient) {
-        for (int a = 0; a < n; ++a) {
-          for (const auto& [var, v] : b.rows[a]) (*gradient)(var) -= v * b.s_diag(a);
-        }
-      }
-      if (sink) {
-        for (int a = 0; a < n; ++a) {
-          const double s2 = b.s_diag(a) * b.s_diag(a);
-          const auto& row = b.rows[a];
-          const int len = static_cast<int>(row.size());
-          for (int p = 0; p < len; ++p) {
-            const double vp = row[p].second * s2;
-            for (int q = 0; q <= p; ++q) sink->AddDiagonal(b, a, p, q, vp * row[q].second);
-          }
-        }
-      }
-      continue;
+      return;
     }
     // Dense block: F = −F0 + Σ x_k F_k + shift·I (lower triangle suffices for the Cholesky).
     b.F = b.minus_f0;
@@ -438,64 +495,128 @@ bool SdpLmiBarrier::Impl::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, d
     }
     b.F.diagonal().array() += shift;
     b.llt.compute(b.F);
-    if (b.llt.info() != Eigen::Success) return false;
+    if (b.llt.info() != Eigen::Success) return;
     const auto& L = b.llt.matrixLLT();
     double logdet = 0.0;
     for (int a = 0; a < n; ++a) {
       const double lii = L(a, a);
-      if (!(lii > 0.0) || !std::isfinite(lii)) return false;
+      if (!(lii > 0.0) || !std::isfinite(lii)) return;
       logdet += std::log(lii);
     }
-    phi -= 2.0 * logdet;
-    if (!need_inverse) continue;
+    b.logdet = 2.0 * logdet;
+    b.inside = true;
+    if (!need_inverse) return;
     b.S.setIdentity();
     b.llt.solveInPlace(b.S);
-    const double* s = b.S.data();
     if (gradient) {
+      const double* s = b.S.data();
+      b.grad.resize(nv);
       for (int k = 0; k < nv; ++k) {
         double acc = 0.0;
         for (int t = b.start[k]; t < b.start[k + 1]; ++t) acc += b.weight[t] * s[b.idx[t]];
-        (*gradient)(b.vars[k]) -= acc;
+        b.grad(k) = acc;
       }
     }
-    if (!sink) continue;
-    const double* g = b.G.data();
-    for (int k = 0; k < nv; ++k) {
-      // G = S F_k S.
-      if (b.use_cover[k]) {
-        const std::vector<int>& rows = b.cover_rows[k];
-        const int r = static_cast<int>(rows.size());
-        b.P.resize(n, r);
-        for (int c = 0; c < r; ++c) b.P.col(c) = b.S.col(rows[c]);
-        b.Q.noalias() = b.S * b.cover_u[k];
-        b.G.noalias() = b.P * b.Q.transpose();
-        // Only the lower triangle of G is read below: G_lower += (P Qᵀ)ᵀ_lower.
-        for (int c = 0; c < n; ++c) {
-          for (int a = c; a < n; ++a) b.G(a, c) += b.G(c, a);
+  });
+  double phi = 0.0;
+  for (const BlockData& b : blocks) {
+    if (!b.inside) return false;
+    phi -= b.logdet;
+  }
+  if (gradient) {
+    gradient->setZero(m);
+    for (const BlockData& b : blocks) {
+      if (b.diagonal) {
+        for (int a = 0; a < b.dim; ++a) {
+          for (const auto& [var, v] : b.rows[a]) (*gradient)(var) -= v * b.s_diag(a);
         }
       } else {
-        b.M.noalias() = b.sparse_f[k] * b.S;  // F_k S
-        b.G.noalias() = b.S * b.M;
-      }
-      // H(vars[k], vars[i]) += Σ_{(a,b)∈F_i} weight·G[a,b] for i ≤ k (lower triangle).
-      const int* __restrict start = b.start.data();
-      const int* __restrict idx = b.idx.data();
-      const double* __restrict weight = b.weight.data();
-      for (int i = 0; i <= k; ++i) {
-        double acc0 = 0.0, acc1 = 0.0;
-        int t = start[i];
-        const int end = start[i + 1];
-        for (; t + 1 < end; t += 2) {
-          acc0 += weight[t] * g[idx[t]];
-          acc1 += weight[t + 1] * g[idx[t + 1]];
-        }
-        if (t < end) acc0 += weight[t] * g[idx[t]];
-        sink->Add(b, k, i, acc0 + acc1);
+        for (size_t k = 0; k < b.vars.size(); ++k) (*gradient)(b.vars[k]) -= b.grad(k);
       }
     }
   }
+  if (sink) {
+    sink->Clear(m);
+    std::vector<const Eigen::MatrixXd*> S(blocks.size(), nullptr);
+    std::vector<const Eigen::VectorXd*> sd(blocks.size(), nullptr);
+    for (size_t j = 0; j < blocks.size(); ++j) {
+      if (blocks[j].diagonal) {
+        sd[j] = &blocks[j].s_diag;
+      } else {
+        S[j] = &blocks[j].S;
+      }
+    }
+    Assemble(S, sd, sink, threads);
+  }
   *value = phi;
   return std::isfinite(phi);
+}
+
+template <class Sink>
+void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj,
+                                   const std::vector<const Eigen::VectorXd*>& sj, Sink* sink,
+                                   int threads) const {
+  const int slices = std::max(1, threads);
+  internal::RunTasks(slices, slices, [&](int slice) {
+    const auto mine = [slice, slices](int row) { return row % slices == slice; };
+    AssemblyWork w;
+    for (size_t j = 0; j < blocks.size(); ++j) {
+      const BlockData& b = blocks[j];
+      const int n = b.dim;
+      const int nv = static_cast<int>(b.vars.size());
+      if (b.diagonal) {
+        const Eigen::VectorXd& s_diag = *sj[j];
+        for (int a = 0; a < n; ++a) {
+          const double s2 = s_diag(a) * s_diag(a);
+          const auto& row = b.rows[a];
+          const int len = static_cast<int>(row.size());
+          for (int p = 0; p < len; ++p) {
+            if (!mine(row[p].first)) continue;
+            const double vp = row[p].second * s2;
+            for (int q = 0; q <= p; ++q) sink->AddDiagonal(b, a, p, q, vp * row[q].second);
+          }
+        }
+        continue;
+      }
+      const Eigen::MatrixXd& S = *Sj[j];
+      w.G.resize(n, n);
+      const double* g = w.G.data();
+      for (int k = 0; k < nv; ++k) {
+        if (!mine(b.vars[k])) continue;
+        // G = S F_k S.
+        if (b.use_cover[k]) {
+          const std::vector<int>& rows = b.cover_rows[k];
+          const int r = static_cast<int>(rows.size());
+          w.P.resize(n, r);
+          for (int c = 0; c < r; ++c) w.P.col(c) = S.col(rows[c]);
+          w.Q.noalias() = S * b.cover_u[k];
+          w.G.noalias() = w.P * w.Q.transpose();
+          // Only the lower triangle of G is read below: G_lower += (P Qᵀ)ᵀ_lower.
+          for (int c = 0; c < n; ++c) {
+            for (int a = c; a < n; ++a) w.G(a, c) += w.G(c, a);
+          }
+        } else {
+          w.M.noalias() = b.sparse_f[k] * S;  // F_k S
+          w.G.noalias() = S * w.M;
+        }
+        // H(vars[k], vars[i]) += Σ_{(a,b)∈F_i} weight·G[a,b] for i ≤ k (lower triangle).
+        const int* __restrict start = b.start.data();
+        const int* __restrict idx = b.idx.data();
+        const double* __restrict weight = b.weight.data();
+        for (int i = 0; i <= k; ++i) {
+          double acc0 = 0.0, acc1 = 0.0;
+          int t = start[i];
+          const int end = start[i + 1];
+          for (; t + 1 < end; t += 2) {
+            acc0 += weight[t] * g[idx[t]];
+            acc1 += weight[t + 1] * g[idx[t + 1]];
+          }
+          if (t < end) acc0 += weight[t] * g[idx[t]];
+          sink->Add(b, k, i, acc0 + acc1);
+        }
+      }
+    }
+  });
 }
 
 const Eigen::MatrixXd& SdpLmiBarrier::inverse(int j) const { return impl_->blocks[j].S; }

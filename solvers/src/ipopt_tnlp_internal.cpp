@@ -1,4 +1,5 @@
-// Ipopt centring for the barrier method (backend "ipopt").
+// Ipopt centring for the barrier method (backend "ipopt"), through Ipopt's public interface only
+// (see ipopt_tnlp_internal.h).
 #include "ipopt_tnlp_internal.h"
 
 #include <algorithm>
@@ -7,15 +8,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <string>
 
 #include <IpIpoptApplication.hpp>
-#include <IpIpoptData.hpp>
-#include <IpIteratesVector.hpp>
-#include <IpSolveStatistics.hpp>
-#include <IpTNLPAdapter.hpp>
 
 #include "barrier_internal.h"
 
@@ -27,7 +25,6 @@ namespace internal {
 
 bool DenseNewtonSystem::FactorizeAndSolve(const Eigen::MatrixXd& lower, const Eigen::VectorXd& rhs,
                                           Eigen::VectorXd* sol) {
-  ++generation_;
   ++factorizations_;
   valid_ = false;
   matrix_ = lower;
@@ -42,134 +39,33 @@ bool DenseNewtonSystem::Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* sol) 
   return SolveFactored(scaled_, llt_, scale_, rhs, sol);
 }
 
-bool DenseNewtonSystem::Holds(const Eigen::MatrixXd& lower) const {
-  if (!valid_ || lower.rows() != matrix_.rows() || lower.cols() != matrix_.cols()) return false;
-  const Eigen::Index n = matrix_.rows();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    if (lower.col(j).tail(n - j) != matrix_.col(j).tail(n - j)) return false;
-  }
-  return true;
-}
-
-// ---------------------------------------------------------------------------------------------
-// DenseAugSystemSolver
-
-bool DenseAugSystemSolver::InitializeImpl(const Ipopt::OptionsList&, const std::string&) {
-  have_key_ = false;
-  factorized_ = false;
-  negative_eigenvalues_ = 0;
-  return true;
-}
-
-bool DenseAugSystemSolver::BuildMatrix(const Ipopt::SymMatrix* W, double W_factor,
-                                       const Ipopt::Vector* D_x, double delta_x, int n) {
-  matrix_.setZero(n, n);
-  if (W != nullptr && W_factor != 0.0) {
-    const Ipopt::Index nnz = Ipopt::TripletHelper::GetNumberEntries(*W);
-    rows_.resize(static_cast<size_t>(nnz));
-    cols_.resize(static_cast<size_t>(nnz));
-    values_.resize(static_cast<size_t>(nnz));
-    Ipopt::TripletHelper::FillRowCol(nnz, *W, rows_.data(), cols_.data());
-    Ipopt::TripletHelper::FillValues(nnz, *W, values_.data());
-    for (Ipopt::Index k = 0; k < nnz; ++k) {
-      const Ipopt::Index i = rows_[k] - 1, j = cols_[k] - 1;  // 1-based triplets
-      if (i < 0 || i >= n || j < 0 || j >= n) {
-        error_ = "Hessian triplet (" + std::to_string(rows_[k]) + ", " + std::to_string(cols_[k]) +
-                 ") outside 1.." + std::to_string(n);
-        return false;
-      }
-      matrix_(std::max(i, j), std::min(i, j)) += W_factor * values_[k];
-    }
-  }
-  if (D_x != nullptr) {
-    diagonal_.resize(n);
-    Ipopt::TripletHelper::FillValuesFromVector(n, *D_x, diagonal_.data());
-    matrix_.diagonal() += diagonal_;
-  }
-  if (delta_x != 0.0) matrix_.diagonal().array() += delta_x;
-  return true;
-}
-
-Ipopt::ESymSolverStatus DenseAugSystemSolver::Solve(
-    const Ipopt::SymMatrix* W, double W_factor, const Ipopt::Vector* D_x, double delta_x,
-    const Ipopt::Vector*, double, const Ipopt::Matrix* J_c, const Ipopt::Vector*, double,
-    const Ipopt::Matrix* J_d, const Ipopt::Vector*, double, const Ipopt::Vector& rhs_x,
-    const Ipopt::Vector& rhs_s, const Ipopt::Vector& rhs_c, const Ipopt::Vector& rhs_d,
-    Ipopt::Vector& sol_x, Ipopt::Vector&, Ipopt::Vector&, Ipopt::Vector&, bool check_NegEVals,
-    Ipopt::Index numberOfNegEVals) {
-  try {
-    ++solves_;
-    const int n = rhs_x.Dim();
-    if (rhs_s.Dim() != 0 || rhs_c.Dim() != 0 || rhs_d.Dim() != 0 ||
-        (J_c != nullptr && J_c->NRows() != 0) || (J_d != nullptr && J_d->NRows() != 0)) {
-      error_ = "the dense centring solver handles problems without constraints only";
-      return Ipopt::SYMSOLVER_FATAL_ERROR;
-    }
-    rhs_.resize(n);
-    Ipopt::TripletHelper::FillValuesFromVector(n, rhs_x, rhs_.data());
-    Key key;
-    key.w = W;
-    key.w_tag = W != nullptr ? W->GetTag() : 0;
-    key.w_factor = W_factor;
-    key.d = D_x;
-    key.d_tag = D_x != nullptr ? D_x->GetTag() : 0;
-    key.delta = delta_x;
-    key.generation = system_->generation();
-    const auto singular = [&]() {
-      ++indefinite_;
-      negative_eigenvalues_ = numberOfNegEVals + 1;
-      return check_NegEVals ? Ipopt::SYMSOLVER_WRONG_INERTIA : Ipopt::SYMSOLVER_SINGULAR;
-    };
-    if (!(have_key_ && key == key_)) {
-      if (!BuildMatrix(W, W_factor, D_x, delta_x, n)) return Ipopt::SYMSOLVER_FATAL_ERROR;
-      if (system_->Holds(matrix_)) {
-        factorized_ = true;
-        key_ = key;
-        have_key_ = true;
-      } else {
-        ++factorizations_;
-        factorized_ = system_->FactorizeAndSolve(matrix_, rhs_, &sol_);
-        key.generation = system_->generation();
-        key_ = key;
-        have_key_ = true;
-        if (!factorized_) return singular();
-        negative_eigenvalues_ = 0;
-        Ipopt::TripletHelper::PutValuesInVector(n, sol_.data(), sol_x);
-        return Ipopt::SYMSOLVER_SUCCESS;
-      }
-    }
-    if (!factorized_) return singular();
-    negative_eigenvalues_ = 0;
-    if (!system_->Solve(rhs_, &sol_)) return singular();
-    Ipopt::TripletHelper::PutValuesInVector(n, sol_.data(), sol_x);
-    return Ipopt::SYMSOLVER_SUCCESS;
-  } catch (const std::exception& e) {
-    error_ = e.what();
-    return Ipopt::SYMSOLVER_FATAL_ERROR;
-  } catch (...) {
-    error_ = "unknown exception in the dense augmented-system solver";
-    return Ipopt::SYMSOLVER_FATAL_ERROR;
-  }
+double DenseNewtonSystem::SquaredNorm(const Eigen::VectorXd& v) const {
+  assert(valid_);
+  return v.dot(matrix_.selfadjointView<Eigen::Lower>() * v);
 }
 
 // ---------------------------------------------------------------------------------------------
 // CenteringTnlp
 
 void CenteringTnlp::Setup(LmiBarrier* barrier, const Eigen::VectorXd* c, double t,
-                          double decrement_tolerance, const Eigen::VectorXd& x,
+                          double decrement_tolerance, const Eigen::VectorXd& start,
+                          const Eigen::VectorXd& hessian_point, const DenseNewtonSystem* system,
                           const std::function<bool(const Eigen::VectorXd&)>* stop) {
   barrier_ = barrier;
   c_ = c;
   t_ = t;
   decrement_tolerance_ = decrement_tolerance;
+  system_ = system;
   stop_ = stop != nullptr && *stop ? stop : nullptr;
-  start_ = x;
-  solution_ = x;
+  start_ = start;
+  hessian_point_ = hessian_point;
+  solution_ = start;
+  last_chord_ = std::numeric_limits<double>::infinity();
   cache_valid_ = false;
-  centered_ = stopped_ = false;
+  centered_ = stopped_ = refresh_ = false;
   decrement_ = std::nan("");
-  generation_at_stop_ = 0;
-  hessian_evaluations_ = 0;
+  iterations_ = 0;
+  gradient_evaluations_ = 0;
   error_.clear();
 }
 
@@ -188,6 +84,22 @@ bool CenteringTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::N
   for (Ipopt::Index i = 0; i < n; ++i) {
     x_l[i] = -2e19;  // below nlp_lower_bound_inf: free
     x_u[i] = 2e19;
+  }
+  return true;
+}
+
+bool CenteringTnlp::get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_scaling,
+                                           Ipopt::Index n, Ipopt::Number* x_scaling,
+                                           bool& use_g_scaling, Ipopt::Index, Ipopt::Number*) {
+  obj_scaling = 1.0;
+  use_g_scaling = false;
+  use_x_scaling = system_ != nullptr && system_->valid() && system_->matrix().rows() == n;
+  if (use_x_scaling) {
+    const Eigen::MatrixXd& H0 = system_->matrix();
+    for (Ipopt::Index i = 0; i < n; ++i) {
+      const double h = H0(i, i);
+      x_scaling[i] = h > 0.0 && std::isfinite(h) ? std::sqrt(h) : 1.0;
+    }
   }
   return true;
 }
@@ -223,16 +135,17 @@ bool CenteringTnlp::eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::
   }
 }
 
-bool CenteringTnlp::EvaluateDerivatives(const Ipopt::Number* x) {
+bool CenteringTnlp::EvaluateGradient(const Ipopt::Number* x) {
   const int n = barrier_->num_vars();
   const Eigen::Map<const Eigen::VectorXd> xv(x, n);
   if (cache_valid_ && cached_x_ == xv) return true;
   double phi = 0.0;
   cache_valid_ = false;
-  ++hessian_evaluations_;
-  if (!barrier_->Evaluate(xv, 0.0, &phi, &gradient_, &hessian_)) return false;
+  ++gradient_evaluations_;
+  if (!barrier_->Evaluate(xv, 0.0, &phi, &gradient_, nullptr)) return false;
   gradient_.noalias() += t_ * *c_;
   cached_x_ = xv;
+  cached_f_ = t_ * c_->dot(xv) + phi;
   cache_valid_ = true;
   return true;
 }
@@ -240,7 +153,7 @@ bool CenteringTnlp::EvaluateDerivatives(const Ipopt::Number* x) {
 bool CenteringTnlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool,
                                 Ipopt::Number* grad_f) {
   try {
-    if (!EvaluateDerivatives(x)) return false;
+    if (!EvaluateGradient(x)) return false;
     Eigen::Map<Eigen::VectorXd>(grad_f, n) = gradient_;
     return true;
   } catch (const std::exception& e) {
@@ -261,7 +174,7 @@ bool CenteringTnlp::eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::
   return true;
 }
 
-bool CenteringTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor,
+bool CenteringTnlp::eval_h(Ipopt::Index n, const Ipopt::Number*, bool, Ipopt::Number obj_factor,
                            Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index,
                            Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
   try {
@@ -275,9 +188,11 @@ bool CenteringTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::
       }
       return true;
     }
-    if (!EvaluateDerivatives(x)) return false;
+    // H0 = ∇²φ(x0) whatever x is: Ipopt runs with hessian_constant = yes (file comment).
+    if (system_ == nullptr || !system_->valid()) return false;
+    const Eigen::MatrixXd& H0 = system_->matrix();
     for (Ipopt::Index i = 0; i < n; ++i) {
-      for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * hessian_(i, j);
+      for (Ipopt::Index j = 0; j <= i; ++j, ++k) values[k] = obj_factor * H0(i, j);
     }
     return true;
   } catch (const std::exception& e) {
@@ -294,7 +209,7 @@ void CenteringTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const
                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
                                       const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
   try {
-    if (stopped_ || centered_) return;  // keep the point the callback accepted
+    if (stopped_ || centered_ || refresh_) return;  // keep the point the callback accepted
     const Eigen::Map<const Eigen::VectorXd> xv(x, n);
     double phi = 0.0;
     if (barrier_->Evaluate(xv, 0.0, &phi, nullptr, nullptr)) solution_ = xv;
@@ -304,41 +219,41 @@ void CenteringTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const
 }
 
 bool CenteringTnlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
-                                          Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                                          Ipopt::Number obj_value, Ipopt::Number, Ipopt::Number,
                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
                                           Ipopt::Number, Ipopt::Number, Ipopt::Index,
-                                          const Ipopt::IpoptData* ip_data,
+                                          const Ipopt::IpoptData*,
                                           Ipopt::IpoptCalculatedQuantities*) {
   try {
+    iterations_ = std::max(iterations_, static_cast<int>(iter));
     if (stopped_) return false;
     if (mode != Ipopt::RegularMode) return true;  // restoration: its iterates are not ours
-    // Ipopt's current iterate (no fixed variables and no scaling: its x is ours); the
-    // derivatives there are usually cached already (Ipopt evaluated W and ∇f for this iterate).
-    const int n = barrier_->num_vars();
-    bool have_point = false;
-    if (ip_data != nullptr && Ipopt::IsValid(ip_data->curr())) {
-      const Ipopt::SmartPtr<const Ipopt::Vector> x = ip_data->curr()->x();
-      if (Ipopt::IsValid(x) && x->Dim() == n) {
-        x_current_.resize(n);
-        Ipopt::TripletHelper::FillValuesFromVector(n, *x, x_current_.data());
-        have_point = EvaluateDerivatives(x_current_.data());
-      }
-    }
-    if (!have_point && !cache_valid_) return true;
-    rhs_ = -gradient_;
-    if (!system_->FactorizeAndSolve(hessian_, rhs_, &step_)) {
-      decrement_ = std::nan("");
+    // Ipopt's current iterate is the point of the last gradient evaluation (Ipopt evaluates
+    // ∇f at an iterate before its convergence test, which calls back here); the objective it
+    // reports confirms it. Otherwise skip the test for this iterate.
+    if (!cache_valid_ || !system_->valid()) return true;
+    if (!(std::abs(obj_value - cached_f_) <= 1e-12 * (1.0 + std::abs(cached_f_)))) return true;
+    if (!system_->Solve(gradient_, &step_)) return true;
+    const double lambda_chord = std::sqrt(std::abs(gradient_.dot(step_)));
+    const double r = std::sqrt(std::max(0.0, system_->SquaredNorm(cached_x_ - hessian_point_)));
+    const double bound =
+        r < 1.0 ? lambda_chord / (1.0 - r) : std::numeric_limits<double>::infinity();
+    decrement_ = bound;
+    // Refresh once the chord steps stall or have done their work: λ̃ at the threshold (the
+    // exact test will likely pass, the bound cannot certify it), or not falling.
+    const bool stalled = iter > 0 && lambda_chord > kStallRatio * last_chord_;
+    last_chord_ = lambda_chord;
+    if (bound <= decrement_tolerance_) {
+      centered_ = true;
+    } else if (iter >= kRefreshSteps || (iter > 0 && lambda_chord <= decrement_tolerance_) ||
+               stalled) {
+      refresh_ = true;
+    } else {
       return true;
     }
-    decrement_ = std::sqrt(std::abs(gradient_.dot(step_)));
-    const bool stagnated = iter >= kStagnationSteps && decrement_ < kStagnationDecrement;
-    if (decrement_ <= decrement_tolerance_ || stagnated) {
-      centered_ = true;
-      solution_ = cached_x_;
-      generation_at_stop_ = system_->generation();
-      return false;
-    }
-    return true;
+    solution_ = cached_x_;
+    accepted_gradient_ = gradient_;
+    return false;
   } catch (...) {
     error_ = "exception in intermediate_callback";
     return false;
@@ -385,8 +300,10 @@ std::string ToString(Ipopt::ApplicationReturnStatus status) {
       return "Insufficient_Memory";
     case Ipopt::Internal_Error:
       return "Internal_Error";
+    default:  // statuses of later Ipopt versions (e.g. 3.14's Maximum_WallTime_Exceeded)
+      break;
   }
-  return "Unknown_Ipopt_Status_" + std::to_string(static_cast<int>(status));
+  return "Ipopt_Status_" + std::to_string(static_cast<int>(status));
 }
 
 namespace {
@@ -400,16 +317,80 @@ std::mutex& IpoptMutex() {
   return mutex;
 }
 
+// Numeric values are recognised as integer or real; everything else is a string option.
+bool SetOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& opts, const std::string& name,
+               const std::string& value) {
+  char* end = nullptr;
+  const long integer = std::strtol(value.c_str(), &end, 10);
+  if (!value.empty() && *end == '\0' &&
+      opts->SetIntegerValue(name, static_cast<Ipopt::Index>(integer))) {
+    return true;
+  }
+  const double number = std::strtod(value.c_str(), &end);
+  if (!value.empty() && *end == '\0' && opts->SetNumericValue(name, number)) return true;
+  return opts->SetStringValue(name, value);
+}
+
+// Options the centring sets itself (the file comment of ipopt_tnlp_internal.h), then the user's.
+Ipopt::SmartPtr<Ipopt::IpoptApplication> MakeApplication(
+    const std::map<std::string, std::string>& options, bool verbose, std::string* error) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->RethrowNonIpoptException(false);
+  Ipopt::SmartPtr<Ipopt::OptionsList> opts = app->Options();
+  opts->SetIntegerValue("print_level", verbose ? 5 : 0);
+  opts->SetStringValue("sb", "yes");
+  opts->SetStringValue("nlp_scaling_method", "user-scaling");  // get_scaling_parameters
+  opts->SetNumericValue("tol", 1e-14);
+  opts->SetNumericValue("acceptable_tol", 1e-14);
+  opts->SetStringValue("hessian_approximation", "exact");
+  opts->SetStringValue("hessian_constant", "yes");
+  // Ipopt's linear algebra on the barrier Hessian, which is positive definite but badly
+  // conditioned late on the path (all public options; a user's value overrides):
+  //  - regularise like the centring's own Cholesky (1e-14·100^k of the equilibrated matrix, see
+  //    get_scaling_parameters) instead of from 1e-4, which damps the steps to a crawl;
+  //  - refine only while the residual ratio exceeds 1e-6 (the unscaled residual rarely reaches
+  //    the default 1e-10 there; Ipopt would then "pretend singular" and regularise);
+  //  - no pivoting in MUMPS (the matrix is positive definite: LDLᵀ without pivots is Cholesky,
+  //    and spurious 2×2 pivots report negative eigenvalues);
+  //  - MUMPS workspace 100% above its estimate instead of 1000% (allocating and touching the
+  //    tenfold workspace on every solve cost as much system time as the factorisation).
+  opts->SetNumericValue("first_hessian_perturbation", 1e-14);
+  opts->SetNumericValue("residual_ratio_max", 1e-6);
+  opts->SetNumericValue("mumps_pivtol", 0.0);
+  opts->SetIntegerValue("mumps_mem_percent", 100);
+  for (const auto& [name, value] : options) {
+    if (name == "hessian_constant" || name == "hessian_approximation") {
+      *error = "Ipopt option " + name +
+               " is set by the centring (exact chord Hessian) and cannot "
+               "be changed";
+      return nullptr;
+    }
+    if (name == "linear_solver" && value == "custom") {
+      *error =
+          "Ipopt option linear_solver = custom is not supported (gyrosyn uses Ipopt's public "
+          "interface only; use mumps or another linear solver Ipopt was built with)";
+      return nullptr;
+    }
+    if (!SetOption(opts, name, value)) {
+      *error = "invalid Ipopt option " + name + " = '" + value + "'";
+      return nullptr;
+    }
+  }
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    *error = "Ipopt failed to initialise (invalid options?)";
+    return nullptr;
+  }
+  return app;
+}
+
 class IpoptCentering final : public CenteringSolver {
  public:
   IpoptCentering(std::map<std::string, std::string> options, bool verbose)
       : options_(std::move(options)), verbose_(verbose) {}
   ~IpoptCentering() override {
     std::lock_guard<std::mutex> lock(IpoptMutex());
-    nlp_ = nullptr;
     app_ = nullptr;
     tnlp_ = nullptr;
-    aug_solver_ = nullptr;
   }
 
   std::string name() const override { return "ipopt"; }
@@ -424,163 +405,165 @@ class IpoptCentering final : public CenteringSolver {
       result.status = CenteringResult::Status::kFailed;
       return result;
     }
-    tnlp_->Setup(&barrier, &c, t, decrement_tolerance, *x, &stop);
-    const int factorizations_before = system_.factorizations();
-    const int aug_factorizations_before = aug_solver_->factorizations();
-    const int indefinite_before = aug_solver_->indefinite();
-    const int solves_before = aug_solver_->solves();
-    app_->Options()->SetIntegerValue("max_iter", max_iterations);
-    app_->Options()->SetNumericValue("diverging_iterates_tol",
-                                     1e12 * (1.0 + x->lpNorm<Eigen::Infinity>()));
-    // Ipopt's structure (n, nnz) is fixed between re-optimisations: set up again when the
-    // barrier changes (phase I has one more variable).
-    const bool same_problem = last_barrier_ == &barrier && last_n_ == barrier.num_vars();
-    Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
-    try {
-      if (dense_) {
-        if (same_problem && Ipopt::IsValid(nlp_)) {
-          status = app_->ReOptimizeNLP(nlp_);
-        } else {
-          nlp_ = new Ipopt::TNLPAdapter(Ipopt::GetRawPtr(tnlp_), Ipopt::ConstPtr(app_->Jnlst()));
-          Ipopt::SmartPtr<Ipopt::AlgorithmBuilder> builder =
-              new Ipopt::AlgorithmBuilder(Ipopt::GetRawPtr(aug_solver_));
-          status = app_->OptimizeNLP(nlp_, builder);
+    // Divergence is judged against the start of the centring, not of each Ipopt solve.
+    const double diverging = 1e12 * (1.0 + x->lpNorm<Eigen::Infinity>());
+    const int n = barrier.num_vars();
+    // The Hessian held from the last exact test (of this or an earlier centring on the same
+    // barrier: ∇²φ does not depend on t) serves the chord steps until the test asks for a
+    // fresh one.
+    bool held = system_.valid() && held_barrier_ == &barrier && held_point_.size() == n;
+    int exact_tests = 0;
+    for (int round = 0;; ++round) {
+      double phi = 0.0;
+      if (!held) {
+        // The exact Newton system at *x: the decrement test there, and H0 for Ipopt.
+        if (!barrier.Evaluate(*x, 0.0, &phi, &gradient_, &hessian_)) {
+          result.status = CenteringResult::Status::kFailed;
+          result.message = "centring started outside the cone";
+          return result;
         }
-      } else if (same_problem) {
-        status = app_->ReOptimizeTNLP(tnlp_);
-      } else {
-        status = app_->OptimizeTNLP(tnlp_);
+        gradient_.noalias() += t * c;
+        held_barrier_ = &barrier;
+        held_point_ = *x;
+        held = system_.FactorizeAndSolve(hessian_, -gradient_, &step_);
+        if (!held) {
+          result.status = CenteringResult::Status::kFailed;
+          result.message = "Newton system could not be factorised";
+          return result;
+        }
+        ++exact_tests;
+        const double lambda = std::sqrt(std::abs(gradient_.dot(step_)));
+        result.decrement = lambda;
+        if (!std::isfinite(lambda)) {
+          result.status = CenteringResult::Status::kFailed;
+          result.message = "Newton decrement is not finite";
+          return result;
+        }
+        // The stagnation rule of the Newton centring, counted in exact Newton systems.
+        const bool stagnated = exact_tests > CenteringTnlp::kStagnationSteps &&
+                               lambda < CenteringTnlp::kStagnationDecrement;
+        if (lambda <= decrement_tolerance || stagnated) {
+          result.status = CenteringResult::Status::kCentered;
+          chord_gradient_ = gradient_;
+          system_valid_ = true;
+          return result;
+        }
+      } else if (round == 0) {
+        // The chord test at the start, with the held Hessian: λ ≤ λ̃/(1 − r).
+        if (!barrier.Evaluate(*x, 0.0, &phi, &gradient_, nullptr)) {
+          result.status = CenteringResult::Status::kFailed;
+          result.message = "centring started outside the cone";
+          return result;
+        }
+        gradient_.noalias() += t * c;
+        if (system_.Solve(-gradient_, &step_)) {
+          const double lambda_chord = std::sqrt(std::abs(gradient_.dot(step_)));
+          const double r = std::sqrt(std::max(0.0, system_.SquaredNorm(*x - held_point_)));
+          const double bound =
+              r < 1.0 ? lambda_chord / (1.0 - r) : std::numeric_limits<double>::infinity();
+          result.decrement = bound;
+          if (bound <= decrement_tolerance) {
+            result.status = CenteringResult::Status::kCentered;
+            chord_gradient_ = gradient_;
+            system_valid_ = true;
+            return result;
+          }
+        }
       }
-    } catch (...) {
-      // Ipopt's own exceptions (e.g. a re-optimisation after a failed set-up) are not
-      // std::exceptions; start afresh next time.
-      nlp_ = nullptr;
-      last_barrier_ = nullptr;
-      last_n_ = -1;
-      result.status = CenteringResult::Status::kFailed;
-      result.message = "Ipopt threw an exception";
-      return result;
-    }
-    last_barrier_ = &barrier;
-    last_n_ = barrier.num_vars();
-    result.backend_status = ToString(status);
-    if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app_->Statistics(); IsValid(stats)) {
-      result.iterations = stats->IterationCount();
-    }
-    result.decrement = tnlp_->decrement();
-    *x = tnlp_->solution();
-    if (verbose_) {
-      std::fprintf(stderr,
-                   "[ipopt] centring: %s, %d iterations, %d Hessian evaluations, %d Cholesky "
-                   "factorisations (%d by the linear solver, %d indefinite), %d linear solves\n",
-                   result.backend_status.c_str(), result.iterations, tnlp_->hessian_evaluations(),
-                   system_.factorizations() - factorizations_before,
-                   aug_solver_->factorizations() - aug_factorizations_before,
-                   aug_solver_->indefinite() - indefinite_before,
-                   aug_solver_->solves() - solves_before);
-    }
-    if (tnlp_->stopped()) {
-      result.status = CenteringResult::Status::kStopped;
-    } else if (tnlp_->centered()) {
-      result.status = CenteringResult::Status::kCentered;
-      system_valid_ = system_.valid() && system_.generation() == tnlp_->system_generation();
-    } else if (status == Ipopt::Diverging_Iterates) {
-      result.status = CenteringResult::Status::kDiverging;
-      result.message = "Ipopt: Diverging_Iterates";
-    } else if ((status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level ||
-                status == Ipopt::Search_Direction_Becomes_Too_Small) &&
-               tnlp_->decrement() <= std::max(decrement_tolerance, 0.5)) {
-      result.status = CenteringResult::Status::kCentered;
-    } else {
+      const int budget = max_iterations - result.iterations;
+      if (budget <= 0) {
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "centring iteration limit reached";
+        return result;
+      }
+      tnlp_->Setup(&barrier, &c, t, decrement_tolerance, *x, held_point_, &system_, &stop);
+      app_->Options()->SetIntegerValue("max_iter", budget);
+      app_->Options()->SetNumericValue("diverging_iterates_tol", diverging);
+      // Ipopt's structure (n, nnz) is fixed between re-optimisations: set up again when the
+      // barrier changes (phase I has one more variable).
+      const bool same_problem = last_barrier_ == &barrier && last_n_ == n;
+      Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
+      try {
+        status = same_problem ? app_->ReOptimizeTNLP(tnlp_) : app_->OptimizeTNLP(tnlp_);
+      } catch (...) {
+        // Ipopt's own exceptions are not std::exceptions; start afresh next time.
+        last_barrier_ = nullptr;
+        last_n_ = -1;
+        result.status = CenteringResult::Status::kFailed;
+        result.message = "Ipopt threw an exception";
+        return result;
+      }
+      last_barrier_ = &barrier;
+      last_n_ = n;
+      result.backend_status = ToString(status);
+      result.iterations += tnlp_->iterations();
+      *x = tnlp_->solution();
+      if (verbose_) {
+        std::fprintf(stderr,
+                     "[ipopt] centring round %d: %s, %d chord iterations, %d gradients, "
+                     "decrement bound %.3g%s\n",
+                     round, result.backend_status.c_str(), tnlp_->iterations(),
+                     tnlp_->gradient_evaluations(), tnlp_->decrement(),
+                     tnlp_->refresh() ? " (refresh)" : "");
+      }
+      if (tnlp_->stopped()) {
+        result.status = CenteringResult::Status::kStopped;
+        return result;
+      }
+      if (tnlp_->centered()) {
+        result.status = CenteringResult::Status::kCentered;
+        result.decrement = tnlp_->decrement();
+        chord_gradient_ = tnlp_->gradient();
+        system_valid_ = true;
+        return result;
+      }
+      if (status == Ipopt::Diverging_Iterates) {
+        result.status = CenteringResult::Status::kDiverging;
+        result.message = "Ipopt: Diverging_Iterates";
+        return result;
+      }
+      const bool ipopt_converged = status == Ipopt::Solve_Succeeded ||
+                                   status == Ipopt::Solved_To_Acceptable_Level ||
+                                   status == Ipopt::Search_Direction_Becomes_Too_Small;
+      // A fresh Hessian at the new point (the exact test above decides), unless Ipopt made no
+      // progress at all.
+      if (tnlp_->refresh() || (ipopt_converged && tnlp_->iterations() > 0)) {
+        held = false;
+        continue;
+      }
       result.status = CenteringResult::Status::kFailed;
       result.message = "Ipopt returned " + result.backend_status;
       if (!tnlp_->error().empty()) result.message += " (" + tnlp_->error() + ")";
-      if (dense_ && !aug_solver_->error().empty())
-        result.message += " (" + aug_solver_->error() + ")";
+      return result;
     }
-    return result;
   }
 
   bool LastNewtonSystem(const Eigen::VectorXd& c, Eigen::VectorXd* step,
                         Eigen::VectorXd* tangent) override {
-    if (!system_valid_ || c.size() != tnlp_->step().size()) return false;
-    if (!system_.valid() || system_.generation() != tnlp_->system_generation()) return false;
-    *step = tnlp_->step();
+    if (!system_valid_ || !system_.valid() || c.size() != chord_gradient_.size()) return false;
+    if (!system_.Solve(-chord_gradient_, step)) return false;
     return system_.Solve(c, tangent);
   }
 
  private:
   bool EnsureApplication(std::string* error) {
     if (Ipopt::IsValid(app_)) return true;
-    app_ = IpoptApplicationFactory();
-    app_->RethrowNonIpoptException(false);
-    Ipopt::SmartPtr<Ipopt::OptionsList> opts = app_->Options();
-    opts->SetIntegerValue("print_level", verbose_ ? 5 : 0);
-    opts->SetStringValue("sb", "yes");
-    opts->SetStringValue("nlp_scaling_method", "none");
-    opts->SetNumericValue("tol", 1e-14);
-    opts->SetNumericValue("acceptable_tol", 1e-14);
-    opts->SetStringValue("hessian_approximation", "exact");
-    // The dense Cholesky of DenseAugSystemSolver (see ipopt_tnlp_internal.h); the option
-    // linear_solver = mumps selects Ipopt's own MUMPS path instead.
-    const auto chosen = options_.find("linear_solver");
-    if (chosen == options_.end() || chosen->second == "custom") {
-      opts->SetStringValue("linear_solver", "custom");
-      // DenseAugSystemSolver already refines its solutions against the equilibrated Hessian.
-      // Ipopt's own refinement tests the unscaled residual, which for this badly scaled matrix
-      // late on the path rarely reaches its default 1e-10: it then refines in vain and may
-      // "pretend singular" and add δ_x·I (δ_x ≥ 1e-4), which spoils the step (control5: 86
-      // instead of 60 iterations). So no compulsory refinement step and Ipopt refines only when
-      // its residual ratio exceeds 1e-6; the singularity test (1e-5, Ipopt's default) stays, as
-      // the ill-conditioned hinf problems need its regularised steps (without it, hinf6 ends
-      // in a failed centring at t ≈ 50).
-      opts->SetIntegerValue("min_refinement_steps", 0);
-      opts->SetNumericValue("residual_ratio_max", 1e-6);
-    }
-    for (const auto& [name, value] : options_) {
-      if (!SetOption(opts, name, value)) {
-        *error = "invalid Ipopt option " + name + " = '" + value + "'";
-        app_ = nullptr;
-        return false;
-      }
-    }
-    if (app_->Initialize() != Ipopt::Solve_Succeeded) {
-      *error = "Ipopt failed to initialise";
-      app_ = nullptr;
-      return false;
-    }
-    std::string linear_solver;
-    opts->GetStringValue("linear_solver", linear_solver, "");
-    dense_ = linear_solver == "custom";
-    tnlp_ = new CenteringTnlp(&system_);
-    aug_solver_ = new DenseAugSystemSolver(&system_);
+    app_ = MakeApplication(options_, verbose_, error);
+    if (!Ipopt::IsValid(app_)) return false;
+    tnlp_ = new CenteringTnlp();
     return true;
-  }
-
-  // Numeric values are recognised as integer or real; everything else is a string option.
-  static bool SetOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& opts, const std::string& name,
-                        const std::string& value) {
-    char* end = nullptr;
-    const long integer = std::strtol(value.c_str(), &end, 10);
-    if (!value.empty() && *end == '\0' &&
-        opts->SetIntegerValue(name, static_cast<Ipopt::Index>(integer))) {
-      return true;
-    }
-    const double number = std::strtod(value.c_str(), &end);
-    if (!value.empty() && *end == '\0' && opts->SetNumericValue(name, number)) return true;
-    return opts->SetStringValue(name, value);
   }
 
   std::map<std::string, std::string> options_;
   bool verbose_;
-  // Declared before the Ipopt objects that point to it, so that it is destroyed after them.
-  DenseNewtonSystem system_;
-  bool system_valid_ = false;  // system_ holds H at the x the last Center() returned
-  bool dense_ = true;          // linear_solver = custom (DenseAugSystemSolver)
+  DenseNewtonSystem system_;                  // the held Hessian H0 and its factorisation
+  const LmiBarrier* held_barrier_ = nullptr;  // ... of this barrier
+  Eigen::VectorXd held_point_;                // ... at this point
+  bool system_valid_ = false;                 // system_ and chord_gradient_ give LastNewtonSystem
+  Eigen::VectorXd gradient_, step_, chord_gradient_;
+  Eigen::MatrixXd hessian_;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
   Ipopt::SmartPtr<CenteringTnlp> tnlp_;
-  Ipopt::SmartPtr<DenseAugSystemSolver> aug_solver_;
-  Ipopt::SmartPtr<Ipopt::NLP> nlp_;
   const LmiBarrier* last_barrier_ = nullptr;
   int last_n_ = -1;
 };
@@ -591,6 +574,20 @@ class IpoptCentering final : public CenteringSolver {
 std::unique_ptr<CenteringSolver> MakeIpoptCentering(
     const std::map<std::string, std::string>& ipopt_options, bool verbose) {
   return std::make_unique<internal::IpoptCentering>(ipopt_options, verbose);
+}
+
+bool CheckIpoptOptions(const std::map<std::string, std::string>& ipopt_options, std::string* error,
+                       std::string* linear_solver) {
+  std::lock_guard<std::mutex> lock(internal::IpoptMutex());
+  std::string why;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app =
+      internal::MakeApplication(ipopt_options, false, &why);
+  if (!Ipopt::IsValid(app)) {
+    if (error != nullptr) *error = why;
+    return false;
+  }
+  if (linear_solver != nullptr) app->Options()->GetStringValue("linear_solver", *linear_solver, "");
+  return true;
 }
 
 }  // namespace gyrosyn::solvers

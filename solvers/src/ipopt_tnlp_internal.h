@@ -1,52 +1,57 @@
 // Internal: the Ipopt TNLP of one barrier centring, minimise f(x) = t·cᵀx + φ(x) (no
-// constraints, no bounds), and the dense linear solver Ipopt uses for it. Ipopt headers stay
-// out of the public headers.
+// constraints, no bounds). Only Ipopt's public interface is used (IpTNLP.hpp,
+// IpIpoptApplication.hpp; any Ipopt ≥ 3.11), and Ipopt headers stay out of the public headers.
 //
-// eval_f returns false outside the cone (Ipopt then cuts the step back); eval_grad_f computes
-// gradient and Hessian together and caches them for eval_h. intermediate_callback factorises the
-// Hessian H at Ipopt's current iterate (DenseNewtonSystem), computes the Newton decrement
-// λ = √(gᵀH⁻¹g) and stops Ipopt (User_Requested_Stop) once λ is below the threshold (or, after
-// kStagnationSteps iterations, below kStagnationDecrement, as the native Newton centring does),
-// or when phase I's stop predicate accepted an evaluated point. Every callback catches all
-// exceptions and returns false.
+// Giving Ipopt less to do: every Ipopt solve runs with the public option hessian_constant = yes
+// and eval_h returns H0 = ∇²φ(x0), the Hessian the caller evaluated and factorised for its own
+// exact decrement test at a point x0 (the last such point, possibly of an earlier centring:
+// ∇²φ does not depend on t). Ipopt then factorises its step matrix once per solve (MUMPS, on the
+// system BLAS) and its iterations are chord-Newton steps −H0⁻¹∇f(x) with its own line search:
+// per iterate one gradient, no Hessian. eval_f returns false outside the cone (Ipopt then cuts
+// the step back).
 //
-// With linear_solver = "custom" (the default of the "ipopt" backend) Ipopt solves its step
-// equations with DenseAugSystemSolver, which recognises the Hessian the callback has just
-// factorised and reuses that factorisation: one dense Cholesky per Ipopt iteration instead of
-// the callback's plus MUMPS's (MUMPS on this dense matrix runs on the reference BLAS).
+// The stopping test runs in intermediate_callback, at Ipopt's current iterate x (the point of
+// the last gradient evaluation, checked against the objective value Ipopt reports): with
+// g = t·c + ∇φ(x), λ̃ = √(gᵀH0⁻¹g) from the caller's factorisation and r = ‖x − x0‖_x0 =
+// √((x − x0)ᵀH0(x − x0)), self-concordance gives ∇²φ(x) ⪰ (1 − r)²·H0 for r < 1, hence the
+// Newton decrement at x is λ(x) ≤ λ̃/(1 − r). The callback stops Ipopt (User_Requested_Stop) once
+// that bound is below the threshold, asks for a fresh Hessian when the chord steps stall (r too
+// large, λ̃ not falling, or kRefreshSteps iterations without success), or stops when phase I's stop
+// predicate accepted an evaluated point. The caller then tests the exact decrement at the new point
+// (and accepts λ < kStagnationDecrement after kStagnationSteps fresh Hessians, as the native Newton
+// centring does after as many Newton steps). Every callback catches all exceptions and returns
+// false.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <string>
-#include <vector>
 
 #include <Eigen/Dense>
 #include <IpTNLP.hpp>
 
 #include "gyrosyn/solvers/barrier.h"
-#include "ipopt_abi_internal.h"
 
 namespace gyrosyn::solvers::internal {
 
-/// The Newton system H·d = rhs at one centring iterate, H symmetric (m × m, LOWER triangle
-/// used), factorised once by Jacobi-equilibrated Cholesky with iterative refinement
-/// (SolveEquilibrated in barrier_internal.h, the same linear algebra as the "newton" centring)
-/// and shared by the TNLP's decrement test and DenseAugSystemSolver.
+/// The Newton system H·d = rhs at one point, H symmetric (m × m, LOWER triangle used),
+/// factorised once by Jacobi-equilibrated Cholesky with iterative refinement (SolveEquilibrated
+/// in barrier_internal.h, the same linear algebra as the "newton" centring).
 class DenseNewtonSystem {
  public:
-  /// Factorises `lower` and solves H·sol = rhs. Returns false (and holds no factorisation) if
-  /// H is not numerically positive definite or the solution is not finite.
+  /// Factorises `lower` (kept as the system's matrix) and solves H·sol = rhs. Returns false
+  /// (and holds no factorisation) if H is not numerically positive definite or the solution is
+  /// not finite.
   bool FactorizeAndSolve(const Eigen::MatrixXd& lower, const Eigen::VectorXd& rhs,
                          Eigen::VectorXd* sol);
   /// Solves with the factorisation held. Requires valid().
   bool Solve(const Eigen::VectorXd& rhs, Eigen::VectorXd* sol) const;
-  /// True if a factorisation is held and its matrix has exactly the lower triangle of `lower`.
-  bool Holds(const Eigen::MatrixXd& lower) const;
+  /// ‖v‖²_H = vᵀ H v with the matrix held. Requires valid().
+  double SquaredNorm(const Eigen::VectorXd& v) const;
+  /// The factorised matrix (lower triangle).
+  const Eigen::MatrixXd& matrix() const { return matrix_; }
   bool valid() const { return valid_; }
   void Invalidate() { valid_ = false; }
-  /// Incremented by every FactorizeAndSolve call (successful or not).
-  std::uint64_t generation() const { return generation_; }
   /// Number of Cholesky factorisations so far.
   int factorizations() const { return factorizations_; }
 
@@ -56,94 +61,39 @@ class DenseNewtonSystem {
   Eigen::VectorXd scale_;   // D
   Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
   bool valid_ = false;
-  std::uint64_t generation_ = 0;
   int factorizations_ = 0;
-};
-
-/// Ipopt's augmented-system solver for problems without constraints: (W_factor·W + D_x + δ_x·I)
-/// sol_x = rhs_x by dense Cholesky (DenseNewtonSystem). A matrix equal to the one the system
-/// already holds is not factorised again. Reports inertia (0 negative eigenvalues iff the
-/// Cholesky succeeded) so that Ipopt's inertia correction still works. Problems with
-/// constraints are refused with SYMSOLVER_FATAL_ERROR.
-class DenseAugSystemSolver final : public Ipopt::AugSystemSolver {
- public:
-  /// `system` must outlive this object.
-  explicit DenseAugSystemSolver(DenseNewtonSystem* system) : system_(system) {}
-
-  bool InitializeImpl(const Ipopt::OptionsList& options, const std::string& prefix) override;
-  Ipopt::ESymSolverStatus Solve(const Ipopt::SymMatrix* W, double W_factor,
-                                const Ipopt::Vector* D_x, double delta_x, const Ipopt::Vector* D_s,
-                                double delta_s, const Ipopt::Matrix* J_c, const Ipopt::Vector* D_c,
-                                double delta_c, const Ipopt::Matrix* J_d, const Ipopt::Vector* D_d,
-                                double delta_d, const Ipopt::Vector& rhs_x,
-                                const Ipopt::Vector& rhs_s, const Ipopt::Vector& rhs_c,
-                                const Ipopt::Vector& rhs_d, Ipopt::Vector& sol_x,
-                                Ipopt::Vector& sol_s, Ipopt::Vector& sol_c, Ipopt::Vector& sol_d,
-                                bool check_NegEVals, Ipopt::Index numberOfNegEVals) override;
-  Ipopt::Index NumberOfNegEVals() const override { return negative_eigenvalues_; }
-  bool ProvidesInertia() const override { return true; }
-  bool IncreaseQuality() override { return false; }
-
-  /// Solve calls so far, and how many of them factorised (the rest reused a factorisation).
-  int solves() const { return solves_; }
-  int factorizations() const { return factorizations_; }
-  /// Calls that found the matrix not positive definite.
-  int indefinite() const { return indefinite_; }
-  /// Why the last call returned SYMSOLVER_FATAL_ERROR.
-  const std::string& error() const { return error_; }
-
- private:
-  // Identifies the matrix W_factor·W + D_x + δ_x·I of a call without reading its values.
-  struct Key {
-    const void* w = nullptr;
-    Ipopt::TaggedObject::Tag w_tag = 0;
-    double w_factor = 0.0;
-    const void* d = nullptr;
-    Ipopt::TaggedObject::Tag d_tag = 0;
-    double delta = 0.0;
-    std::uint64_t generation = 0;  // DenseNewtonSystem::generation() when the key was stored
-    bool operator==(const Key& o) const {
-      return w == o.w && w_tag == o.w_tag && w_factor == o.w_factor && d == o.d &&
-             d_tag == o.d_tag && delta == o.delta && generation == o.generation;
-    }
-  };
-  bool BuildMatrix(const Ipopt::SymMatrix* W, double W_factor, const Ipopt::Vector* D_x,
-                   double delta_x, int n);
-
-  DenseNewtonSystem* system_;
-  Key key_;
-  bool have_key_ = false;
-  bool factorized_ = false;  // the matrix of key_ is positive definite and held by system_
-  Ipopt::Index negative_eigenvalues_ = 0;
-  Eigen::MatrixXd matrix_;
-  Eigen::VectorXd rhs_, sol_, diagonal_;
-  std::vector<Ipopt::Index> rows_, cols_;
-  std::vector<Ipopt::Number> values_;
-  int solves_ = 0;
-  int factorizations_ = 0;
-  int indefinite_ = 0;
-  std::string error_;
 };
 
 class CenteringTnlp final : public Ipopt::TNLP {
  public:
-  /// Centring iterations after which a decrement below kStagnationDecrement is accepted (late on
-  /// the path the Hessian is ill-conditioned and the computed decrement stops falling; λ < 1
-  /// still gives a feasible corrected dual, which the driver checks). Same rule as "newton".
+  /// Fresh Hessians (exact Newton systems) after which a decrement below kStagnationDecrement is
+  /// accepted (late on the path the Hessian is ill-conditioned and the computed decrement stops
+  /// falling; λ < 1 still gives a feasible corrected dual, which the driver checks). Same rule
+  /// as "newton", whose every step has a fresh Hessian.
   static constexpr int kStagnationSteps = 6;
   static constexpr double kStagnationDecrement = 0.9;
+  /// Chord iterations of one Ipopt solve after which the Hessian is refreshed.
+  static constexpr int kRefreshSteps = 5;
+  /// A chord step that lowers λ̃ by less than this factor stalls: refresh.
+  static constexpr double kStallRatio = 0.9;
 
-  /// `system` (the factorisation shared with DenseAugSystemSolver) must outlive this object.
-  explicit CenteringTnlp(DenseNewtonSystem* system) : system_(system) {}
-
-  /// Sets the data of the next solve; x is the (strictly feasible) start.
+  /// Sets the data of the next solve: Ipopt's start (strictly feasible), the system holding
+  /// H0 = ∇²φ(x0) (must outlive the solve) and its point x0, and the decrement threshold.
   void Setup(LmiBarrier* barrier, const Eigen::VectorXd* c, double t, double decrement_tolerance,
-             const Eigen::VectorXd& x, const std::function<bool(const Eigen::VectorXd&)>* stop);
+             const Eigen::VectorXd& start, const Eigen::VectorXd& hessian_point,
+             const DenseNewtonSystem* system,
+             const std::function<bool(const Eigen::VectorXd&)>* stop);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                     Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override;
   bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m,
                        Ipopt::Number* g_l, Ipopt::Number* g_u) override;
+  /// Jacobi scaling of the variables, x̃_i = √(H0_ii)·x_i: Ipopt (and MUMPS) see the
+  /// equilibrated H0, whose inertia is then read correctly late on the path (unequilibrated,
+  /// MUMPS finds spurious negative pivots and Ipopt regularises by up to 1e6).
+  bool get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_scaling, Ipopt::Index n,
+                              Ipopt::Number* x_scaling, bool& use_g_scaling, Ipopt::Index m,
+                              Ipopt::Number* g_scaling) override;
   bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z,
                           Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda,
                           Ipopt::Number* lambda) override;
@@ -171,38 +121,40 @@ class CenteringTnlp final : public Ipopt::TNLP {
                              const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities* ip_cq) override;
 
-  /// After the solve: the best strictly feasible point (the final iterate, or the point that
-  /// satisfied the stop predicate), and what happened.
+  /// After the solve: the best strictly feasible point (the iterate the callback accepted, the
+  /// point that satisfied the stop predicate, or the final iterate), and what happened.
   const Eigen::VectorXd& solution() const { return solution_; }
   bool centered() const { return centered_; }
   bool stopped() const { return stopped_; }
+  bool refresh() const { return refresh_; }
+  /// The bound λ̃/(1 − r) ≥ λ at solution() (NaN if never evaluated).
   double decrement() const { return decrement_; }
+  /// Gradient t·c + ∇φ at solution() when centered() or refresh().
+  const Eigen::VectorXd& gradient() const { return accepted_gradient_; }
+  /// Ipopt iterations (chord steps) of the last solve.
+  int iterations() const { return iterations_; }
+  /// Gradient evaluations of the last solve (eval_h never evaluates: it returns H0).
+  int gradient_evaluations() const { return gradient_evaluations_; }
   const std::string& error() const { return error_; }
-  /// If centered(): the Newton step d = −H⁻¹(t·c + ∇φ) at solution(), computed from the
-  /// factorisation the shared system held when the callback stopped Ipopt (see
-  /// system_generation()).
-  const Eigen::VectorXd& step() const { return step_; }
-  std::uint64_t system_generation() const { return generation_at_stop_; }
-  /// Hessian evaluations (with gradient) during the last solve.
-  int hessian_evaluations() const { return hessian_evaluations_; }
 
  private:
-  bool EvaluateDerivatives(const Ipopt::Number* x);
+  bool EvaluateGradient(const Ipopt::Number* x);
 
-  DenseNewtonSystem* system_;
   LmiBarrier* barrier_ = nullptr;
   const Eigen::VectorXd* c_ = nullptr;
+  const DenseNewtonSystem* system_ = nullptr;
   double t_ = 1.0;
   double decrement_tolerance_ = 0.0;
   const std::function<bool(const Eigen::VectorXd&)>* stop_ = nullptr;
-  Eigen::VectorXd start_, solution_, x_work_, x_current_;
-  Eigen::VectorXd cached_x_, gradient_, step_, rhs_;
-  Eigen::MatrixXd hessian_;
+  Eigen::VectorXd start_, hessian_point_, solution_, x_work_;
+  double last_chord_ = 0.0;  // λ̃ at the previous iterate
+  Eigen::VectorXd cached_x_, gradient_, accepted_gradient_, step_;
+  double cached_f_ = 0.0;
   bool cache_valid_ = false;
-  bool centered_ = false, stopped_ = false;
+  bool centered_ = false, stopped_ = false, refresh_ = false;
   double decrement_ = 0.0;
-  std::uint64_t generation_at_stop_ = 0;
-  int hessian_evaluations_ = 0;
+  int iterations_ = 0;
+  int gradient_evaluations_ = 0;
   std::string error_;
 };
 

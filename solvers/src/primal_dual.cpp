@@ -12,15 +12,21 @@
 //   M Δx = A*(Tᵀ Dp T) − A*(G R G) − c,   M_ik = Σ_j tr(L_ij G_j L_kj G_j).
 // The step to the boundary of X + αΔX ⪰ 0 is −1/λ_min(Sx), Sx = Wᵀ ΔX W = Λ^-½ D_X Λ^-½, that of
 // Y + αΔY ⪰ 0 is −1/λ_min(Sy), Sy = Λ^-½ D_Y Λ^-½ = Λ^-½ Dp Λ^-½ − I − Sx: ΔY itself is formed
-// only for the update, ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ.
+// only for the update, ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ. (Forming ΔY = Tᵀ Dp T − Y − G ΔX G
+// explicitly, or refining Δx against Δx ↦ A*(G L(Δx) G) instead of M, was tried against the
+// stall of this method near the optimum of SDPLIB control2–7, where the Schur matrix becomes
+// singular to working precision: neither helps, and both cost control1 its convergence.)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
 #include "gyrosyn/solvers/primal_dual.h"
+
+#include "barrier_internal.h"
 
 namespace gyrosyn::solvers {
 namespace {
@@ -128,14 +134,86 @@ class SchurSolver {
   bool pivoted_ = false;
 };
 
+// The Newton matrix M(G) of one iteration, assembled and factorised once, solved twice: densely
+// (a ScaledNewtonMatrix, then SchurSolver) or, when the barrier has a sparse Hessian structure
+// and NewtonLinearSolver picks it, into that structure and by CHOLMOD (HessianFactorization).
+class SchurComplement {
+ public:
+  // Dense only.
+  explicit SchurComplement(ScaledNewtonMatrix dense) : dense_(std::move(dense)) {}
+  // Dense through lmi->ScaledHessian or sparse through lmi->ScaledHessianSparse.
+  SchurComplement(LmiBarrier* lmi, const NewtonLinearSolver& linear_solver)
+      : lmi_(lmi), sparse_system_(linear_solver) {
+    sparse_ = sparse_system_.UsesSparse(*lmi);
+    dense_ = [lmi](const std::vector<MatrixXd>& G, MatrixXd* M) {
+      return lmi->ScaledHessian(G, M);
+    };
+  }
+
+  bool sparse() const { return sparse_; }
+  std::string Describe() const {
+    if (sparse_) return sparse_system_.status();
+    return dense_solver_.pivoted() ? "dense (pivoted LDLT)" : "dense";
+  }
+
+  // M(G); false if it cannot be assembled.
+  bool Assemble(const std::vector<MatrixXd>& G) {
+    if (sparse_) return sparse_system_.AssembleScaled(*lmi_, G);
+    return dense_(G, &M_) && M_.allFinite();
+  }
+  // Diagonal of the matrix just assembled (before Factorise).
+  VectorXd Diagonal() const { return sparse_ ? sparse_system_.Diagonal() : M_.diagonal(); }
+  int rows() const {
+    return static_cast<int>(sparse_ ? sparse_system_.Diagonal().size() : M_.rows());
+  }
+  // Factorises M and solves M x = rhs.
+  bool FactoriseAndSolve(const VectorXd& rhs, VectorXd* x) {
+    if (sparse_) return sparse_system_.FactorizeAndSolve(rhs, x);
+    return dense_solver_.Factorise(&M_) && dense_solver_.Solve(rhs, x);
+  }
+  bool Solve(const VectorXd& rhs, VectorXd* x) {
+    if (sparse_) return sparse_system_.Solve(rhs, x);
+    return dense_solver_.Solve(rhs, x);
+  }
+
+ private:
+  LmiBarrier* lmi_ = nullptr;
+  ScaledNewtonMatrix dense_;
+  bool sparse_ = false;
+  MatrixXd M_;
+  SchurSolver dense_solver_;
+  internal::HessianFactorization sparse_system_;
+};
+
+SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
+                              SchurComplement& schur, const SdpOptions& options,
+                              const PrimalDualSettings& settings);
+
 }  // namespace
 
 SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
                           const ScaledNewtonMatrix& newton_matrix, const SdpOptions& options,
                           const PrimalDualSettings& settings) {
+  SchurComplement schur(newton_matrix);
+  return SolvePrimalDualWith(lmi, c, schur, options, settings);
+}
+
+SdpResult SolvePrimalDual(LmiBarrier& lmi, const Eigen::VectorXd& c, const SdpOptions& options,
+                          const PrimalDualSettings& settings) {
+  SchurComplement schur(&lmi, settings.linear_solver);
+  return SolvePrimalDualWith(lmi, c, schur, options, settings);
+}
+
+namespace {
+
+SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
+                              SchurComplement& schur, const SdpOptions& options,
+                              const PrimalDualSettings& settings) {
   const Clock::time_point start = Clock::now();
   SdpResult result;
   result.backend = "primal-dual";
+  result.details["method"] = "primal-dual";
+  result.details["linear_solver"] = schur.Describe();
   const int m = lmi.num_vars();
   const int nb = lmi.num_blocks();
   // Whether F_j(x) ≻ 0 for every block (Cholesky).
@@ -145,7 +223,11 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     return true;
   };
-  VectorXd best_x;  // the primal-feasible iterate with the lowest cᵀx so far, if any
+  // The primal-feasible iterate with the lowest merit ⟨X,Y⟩/scale + residuals so far, if any
+  // (near the central path, where the barrier fallback of "fast" starts: with its ⟨X,Y⟩,
+  // t = ν/⟨X,Y⟩ makes it almost a barrier centre).
+  VectorXd best_x;
+  double best_xy = 0.0, best_x_merit = std::numeric_limits<double>::infinity();
   auto fail = [&](SdpStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
@@ -153,6 +235,7 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     if (best_x.size() == c.size() && strictly_feasible(best_x)) {
       result.x = best_x;
       result.objective = c.dot(best_x);
+      result.duality_gap = best_xy;
       result.message += " (x = the best strictly feasible iterate)";
     } else {
       result.x.resize(0);
@@ -160,12 +243,12 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     return result;
   };
   if (c.size() != m) {
-    return fail(SdpStatus::kError, "objective has " + std::to_string(c.size()) +
-                                       " entries, expected " + std::to_string(m));
+    return fail(SdpStatus::kInvalidProblem, "objective has " + std::to_string(c.size()) +
+                                                " entries, expected " + std::to_string(m));
   }
   double nu = 0.0;
   for (int j = 0; j < nb; ++j) nu += lmi.block_dim(j);
-  if (nb == 0 || nu == 0.0) return fail(SdpStatus::kError, "no LMI blocks");
+  if (nb == 0 || nu == 0.0) return fail(SdpStatus::kInvalidProblem, "no LMI blocks");
 
   const VectorXd zero = VectorXd::Zero(m);
   std::vector<MatrixXd> F0(static_cast<size_t>(nb));
@@ -190,13 +273,13 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     identities[j] = MatrixXd::Identity(lmi.block_dim(j), lmi.block_dim(j));
     max_dim = std::max(max_dim, lmi.block_dim(j));
   }
-  MatrixXd M;
-  if (!newton_matrix(identities, &M) || M.rows() != m) {
-    return fail(SdpStatus::kError, "Newton matrix could not be assembled");
+  if (!schur.Assemble(identities) || schur.rows() != m) {
+    return fail(SdpStatus::kNumericalError, "Newton matrix could not be assembled");
   }
+  const VectorXd coefficient_norms2 = schur.Diagonal();
   double max_coefficient = 0.0, y_scale = 0.0;
   for (int i = 0; i < m; ++i) {
-    const double norm_i = std::sqrt(std::max(0.0, M(i, i)) / nb);
+    const double norm_i = std::sqrt(std::max(0.0, coefficient_norms2(i)) / nb);
     max_coefficient = std::max(max_coefficient, norm_i);
     y_scale = std::max(y_scale, (1.0 + std::abs(c(i))) / (1.0 + norm_i));
   }
@@ -229,7 +312,6 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       Sx(static_cast<size_t>(nb)), Sy(static_cast<size_t>(nb)), DXa(static_cast<size_t>(nb)),
       DYa(static_cast<size_t>(nb));
   VectorXd adjoint, rhs, dx;
-  SchurSolver schur;
   const double tau = settings.step_fraction;
   const int max_iterations = std::min(settings.max_iterations, options.max_iterations);
   double best_merit = std::numeric_limits<double>::infinity();
@@ -260,8 +342,7 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     lmi.Adjoint(work, &adjoint);
     rhs = adjoint - grg_adjoint - c;
-    if (first && !schur.Factorise(&M)) return false;
-    if (!schur.Solve(rhs, &dx)) return false;
+    if (first ? !schur.FactoriseAndSolve(rhs, &dx) : !schur.Solve(rhs, &dx)) return false;
     linear(dx, &dX);
     for (int j = 0; j < nb; ++j) {
       const Scaling& s = scaling[j];
@@ -283,7 +364,7 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     if (options.time_limit > 0.0 &&
         std::chrono::duration<double>(Clock::now() - start).count() > options.time_limit) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: time limit reached");
+      return fail(SdpStatus::kTimeLimit, "primal-dual: time limit reached");
     }
     // Residuals, gap and scaling at the current point.
     double xy = 0.0, r_norm2 = 0.0, dual = 0.0;
@@ -296,7 +377,7 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       dual -= F0[j].cwiseProduct(Y[j]).sum();
       if (!ComputeScaling(X[j], Y[j], &scaling[j])) {
         result.iterations = iteration;
-        return fail(SdpStatus::kError,
+        return fail(SdpStatus::kNumericalError,
                     "primal-dual: iterate left the cone (block " + std::to_string(j) + ")");
       }
       G[j] = scaling[j].G;
@@ -315,10 +396,15 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
                    "d_inf %8.1e\n",
                    iteration, primal, dual, xy, p_inf, d_inf);
     }
-    if (options.progress) options.progress({"primal-dual", iteration, primal, xy});
+    if (options.progress) {
+      options.progress({options.solve_index, "primal-dual", iteration, primal, xy});
+    }
     // Candidate warm start for a fallback (its strict feasibility is checked when it is used).
-    if (p_inf <= settings.feasibility_tolerance && (best_x.size() == 0 || primal < c.dot(best_x))) {
+    const double merit = xy / scale + p_inf + d_inf;
+    if (p_inf <= settings.feasibility_tolerance && merit < best_x_merit) {
       best_x = x;
+      best_xy = xy;
+      best_x_merit = merit;
     }
     if (xy <= options.tolerance * scale && std::abs(primal - dual) <= options.tolerance * scale &&
         p_inf <= settings.feasibility_tolerance && d_inf <= settings.feasibility_tolerance) {
@@ -326,29 +412,30 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     if (iteration >= max_iterations) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: iteration limit reached (relative gap " +
-                                         std::to_string(xy / scale) + ")");
+      return fail(
+          SdpStatus::kIterationLimit,
+          "primal-dual: iteration limit reached (relative gap " + std::to_string(xy / scale) + ")");
     }
     if (!x.allFinite() || x.lpNorm<Eigen::Infinity>() > 1e12 * (1.0 + x_init) ||
         dual > 1e12 * (1.0 + std::abs(primal)) || xy > 1e20) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError,
+      return fail(SdpStatus::kNumericalError,
                   "primal-dual: iterates diverge (infeasible or unbounded problem suspect)");
     }
     // Stagnation: no progress in the merit ⟨X,Y⟩ + residuals over several iterations.
-    const double merit = xy / scale + p_inf + d_inf;
     if (merit < 0.9 * best_merit) {
       best_merit = merit;
       stalled = 0;
-    } else if (++stalled >= 8) {
+    } else if (++stalled >= settings.stall_iterations) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: no progress (infeasible or ill-posed suspect)");
+      return fail(SdpStatus::kNumericalError,
+                  "primal-dual: no progress (infeasible or ill-posed suspect)");
     }
 
     // Newton matrix and its factorisation (shared by predictor and corrector).
-    if (!newton_matrix(G, &M)) {
+    if (!schur.Assemble(G)) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: Newton matrix could not be assembled");
+      return fail(SdpStatus::kNumericalError, "primal-dual: Newton matrix could not be assembled");
     }
     for (int j = 0; j < nb; ++j) work[j] = G[j] * R[j] * G[j];
     lmi.Adjoint(work, &grg_adjoint);
@@ -357,7 +444,8 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     for (int j = 0; j < nb; ++j) Dp[j].setZero(lmi.block_dim(j), lmi.block_dim(j));
     if (!directions(Dp, true)) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: Newton matrix is not positive definite");
+      return fail(SdpStatus::kNumericalError,
+                  "primal-dual: Newton matrix is not positive definite");
     }
     double alpha_p = 0.0, alpha_d = 0.0;
     step_lengths(&alpha_p, &alpha_d);
@@ -394,17 +482,44 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     if (!directions(Dp, false)) {
       result.iterations = iteration;
-      return fail(SdpStatus::kError, "primal-dual: corrector solve failed");
+      return fail(SdpStatus::kNumericalError, "primal-dual: corrector solve failed");
     }
     step_lengths(&alpha_p, &alpha_d);
-    x += alpha_p * dx;
-    for (int j = 0; j < nb; ++j) {
-      // ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ.
-      const Scaling& s = scaling[j];
-      const MatrixXd WL = s.W * s.lambda.asDiagonal();
-      X[j] = Symmetrised(X[j] + alpha_p * dX[j]);
-      Y[j] = Symmetrised(Y[j] + alpha_d * (WL * Sy[j] * WL.transpose()));
+    if (options.verbose) {
+      std::fprintf(stderr, "[primal-dual]        steps %.3g %.3g  σ %.3g  Newton matrix %s\n",
+                   alpha_p, alpha_d, sigma, schur.Describe().c_str());
     }
+    // ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ. The steps keep τ of the way to the boundary in exact
+    // arithmetic; an ill-conditioned X or Y may still lose definiteness to rounding, so the new
+    // blocks are checked by Cholesky and the step shortened until they pass.
+    for (int j = 0; j < nb; ++j) {
+      const Scaling& sc = scaling[j];
+      const MatrixXd WL = sc.W * sc.lambda.asDiagonal();
+      DYa[j] = WL * Sy[j] * WL.transpose();  // DYa is free again: it holds ΔY now
+    }
+    std::vector<MatrixXd> X_new(static_cast<size_t>(nb)), Y_new(static_cast<size_t>(nb));
+    bool inside = false;
+    for (int cut = 0; cut < 12 && !inside; ++cut) {
+      inside = true;
+      for (int j = 0; j < nb && inside; ++j) {
+        X_new[j] = Symmetrised(X[j] + alpha_p * dX[j]);
+        Y_new[j] = Symmetrised(Y[j] + alpha_d * DYa[j]);
+        inside = Eigen::LLT<MatrixXd>(X_new[j]).info() == Eigen::Success &&
+                 Eigen::LLT<MatrixXd>(Y_new[j]).info() == Eigen::Success;
+      }
+      if (!inside) {
+        alpha_p *= 0.5;
+        alpha_d *= 0.5;
+      }
+    }
+    if (!inside) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kNumericalError,
+                  "primal-dual: no step keeps the iterate inside the cone");
+    }
+    x += alpha_p * dx;
+    X.swap(X_new);
+    Y.swap(Y_new);
   }
 
   // Converged: x must be strictly feasible (F(x) = X + R with R negligible).
@@ -431,10 +546,12 @@ SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     std::ostringstream msg;
     msg << "primal-dual: converged but F(x) is not strictly positive definite (λ_min = " << f_min
         << ")";
-    return fail(SdpStatus::kError, msg.str());
+    return fail(SdpStatus::kNumericalError, msg.str());
   }
   result.status = SdpStatus::kOptimal;
   return result;
 }
+
+}  // namespace
 
 }  // namespace gyrosyn::solvers

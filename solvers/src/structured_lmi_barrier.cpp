@@ -1,4 +1,5 @@
-// Structured LMI problems and their fast log-det barrier (see structured_lmi.h, SPEC §10).
+// Structured LMI problems and their fast log-det barrier (see structured_lmi.h and
+// docs/solvers.md).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,6 +12,7 @@
 #include <Eigen/Sparse>
 
 #include "gyrosyn/solvers/structured_lmi.h"
+#include "parallel_internal.h"
 
 namespace gyrosyn::solvers {
 namespace {
@@ -49,8 +51,9 @@ struct KernelArgs {
   int at, bt, au, bu;
   const double *M1t, *M2, *N1t, *N2;
   double beta;  // kPropU only
-  double* K;
+  double* K;    // column c0 of K (columns [c0, c1) are stored, ldk apart)
   int ldk;
+  int c0, c1;  // the kernel columns (flat unknowns of u) to compute
 };
 
 template <bool SymT, bool SymU, bool kPropU, bool kUpper>
@@ -60,8 +63,14 @@ void Kernel(const KernelArgs& a) {
   int col = 0;
   for (int l = 0; l < bu; ++l) {
     const int kmax = SymU ? l + 1 : au;
+    if (col + kmax <= a.c0) {  // the whole column group lies before the range
+      col += kmax;
+      continue;
+    }
     for (int k = 0; k < kmax; ++k, ++col) {
-      double* out = a.K + static_cast<std::ptrdiff_t>(a.ldk) * col;
+      if (col < a.c0) continue;
+      if (col >= a.c1) return;
+      double* out = a.K + static_cast<std::ptrdiff_t>(a.ldk) * (col - a.c0);
       const double* m1l = M1t + at * l;                                         // M1t(·, l)
       const double* m1k = M1t + at * k;                                         // M1t(·, k)
       const double* n1k = N1t + at * k;                                         // N1t(·, k)
@@ -150,11 +159,14 @@ double ProportionalFactor(const Eigen::MatrixXd& P, const Eigen::MatrixXd& R) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-// Fills K (s_t × s_u) for the term pair; `same` means t = u (K symmetric).
+// Fills columns [c0, c1) of K (s_t × s_u) for the term pair into *K (s_t × (c1 − c0)); `same`
+// means t = u (K symmetric): then only the rows ≤ column are computed (the rest of *K is left
+// unspecified).
 void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, bool same, double beta_u,
                    const Eigen::MatrixXd& M1t, const Eigen::MatrixXd& M2,
-                   const Eigen::MatrixXd& N1t, const Eigen::MatrixXd& N2, Eigen::MatrixXd* K) {
-  K->resize(vt.size(), vu.size());
+                   const Eigen::MatrixXd& N1t, const Eigen::MatrixXd& N2, int c0, int c1,
+                   Eigen::MatrixXd* K) {
+  K->resize(vt.size(), c1 - c0);
   KernelArgs a{vt.rows,
                vt.cols,
                vu.rows,
@@ -165,7 +177,9 @@ void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, bool same
                N2.data(),
                beta_u,
                K->data(),
-               static_cast<int>(K->rows())};
+               static_cast<int>(K->rows()),
+               c0,
+               c1};
   const bool prop = vu.symmetric && std::isfinite(beta_u);
   if (prop && same) {
     DispatchKernel<true, true>(vt.symmetric, vu.symmetric, a);
@@ -175,12 +189,6 @@ void ComputeKernel(const MatrixVariable& vt, const MatrixVariable& vu, bool same
     DispatchKernel<false, true>(vt.symmetric, vu.symmetric, a);
   } else {
     DispatchKernel<false, false>(vt.symmetric, vu.symmetric, a);
-  }
-  if (same) {  // mirror the upper triangle
-    const int m = static_cast<int>(K->rows());
-    for (int c = 0; c < m; ++c) {
-      for (int r = c + 1; r < m; ++r) (*K)(r, c) = (*K)(c, r);
-    }
   }
 }
 
@@ -379,6 +387,28 @@ SdpProblem StructuredLmiProblem::ToSdp(const std::string& name) const {
   return sdp;
 }
 
+bool StructuredLmiProblem::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& why) {
+    if (error != nullptr) *error = why;
+    return false;
+  };
+  if (variables_.empty() || num_unknowns_ == 0) return fail("no decision variables");
+  if (blocks_.empty()) return fail("no LMI blocks");
+  if (!c_.allFinite()) return fail("objective has a non-finite entry");
+  for (size_t j = 0; j < blocks_.size(); ++j) {
+    const StructuredBlock& block = blocks_[j];
+    const std::string where = "block " + std::to_string(j);
+    if (!block.constant.allFinite()) return fail(where + ": constant term is not finite");
+    for (size_t t = 0; t < block.terms.size(); ++t) {
+      const StructuredTerm& term = block.terms[t];
+      if (!term.P.allFinite() || !term.R.allFinite()) {
+        return fail(where + ", term " + std::to_string(t) + ": P or R is not finite");
+      }
+    }
+  }
+  return true;
+}
+
 // ---------------------------------------------------------------------------------------------
 // StructuredLmiBarrier
 
@@ -386,7 +416,8 @@ StructuredLmiBarrier::StructuredLmiBarrier(StructuredLmiProblem problem)
     : problem_(std::move(problem)),
       factors_(problem_.blocks().size()),
       inverses_(problem_.blocks().size()),
-      inverse_ready_(problem_.blocks().size(), 0) {}
+      inverse_ready_(problem_.blocks().size(), 0),
+      products_(problem_.blocks().size()) {}
 
 const Eigen::MatrixXd& StructuredLmiBarrier::inverse(int j) const {
   if (!inverse_ready_[j]) {
@@ -408,23 +439,21 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
                                     double* value, Eigen::VectorXd* gradient,
                                     Eigen::MatrixXd* hessian) {
   const std::vector<MatrixVariable>& vars = problem_.variables();
+  const std::vector<StructuredBlock>& blocks = problem_.blocks();
   const int m = problem_.num_vars();
+  const int nb = static_cast<int>(blocks.size());
   std::vector<Eigen::MatrixXd> V(vars.size());
   for (size_t v = 0; v < vars.size(); ++v) V[v] = problem_.Value(static_cast<int>(v), x);
 
-  // Gradient w.r.t. the full matrices (entries independent), mapped to flat at the end.
-  std::vector<Eigen::MatrixXd> G;
-  if (gradient) {
-    G.resize(vars.size());
-    for (size_t v = 0; v < vars.size(); ++v) G[v].setZero(vars[v].rows, vars[v].cols);
-  }
-  // A accumulates Σ over ordered term pairs t < u plus half of t = u; H = A + Aᵀ.
-  if (hessian) accumulator_.setZero(m, m);
-
-  double phi = 0.0;
-  std::vector<Eigen::MatrixXd> SP, SR;
-  for (size_t b = 0; b < problem_.blocks().size(); ++b) {
-    const StructuredBlock& block = problem_.blocks()[b];
+  // Per block, in parallel (every block writes only its own slots): F, its Cholesky factor and
+  // log det, S = F⁻¹ and the products S·P_t, S·R_t, and the gradient of every term
+  // ∂/∂U_t = −2 P_tᵀ S R_t. The sums over blocks follow in block order.
+  std::vector<double> logdet(static_cast<size_t>(nb), 0.0);
+  std::vector<char> inside(static_cast<size_t>(nb), 0);
+  std::vector<std::vector<Eigen::MatrixXd>> term_gradient(gradient ? nb : 0);
+  const bool need_inverse = gradient != nullptr || hessian != nullptr;
+  internal::RunTasks(threads_, nb, [&](int b) {
+    const StructuredBlock& block = blocks[b];
     const int dim = block.dim();
     Eigen::MatrixXd F = block.constant;
     F.diagonal().array() += shift;
@@ -442,50 +471,62 @@ bool StructuredLmiBarrier::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, 
         F += Q + Q.transpose();
       }
     }
-    if (!F.allFinite()) return false;
-    Eigen::LLT<Eigen::MatrixXd> llt(F);
-    if (llt.info() != Eigen::Success) return false;
-    const auto L = llt.matrixLLT().diagonal();
-    for (int i = 0; i < dim; ++i) {
-      if (!(L(i) > 0.0)) return false;
-      phi -= 2.0 * std::log(L(i));
-    }
-    factors_[b] = llt;
+    if (!F.allFinite()) return;
+    factors_[b].compute(F);
     inverse_ready_[b] = 0;
-    if (!gradient && !hessian) continue;  // S_j is formed on demand by inverse(j)
-    const Eigen::MatrixXd& S = inverse(static_cast<int>(b));
-
-    ScaledProducts(block, S, &SP, &SR);
+    if (factors_[b].info() != Eigen::Success) return;
+    const auto L = factors_[b].matrixLLT().diagonal();
+    double sum = 0.0;
+    for (int i = 0; i < dim; ++i) {
+      if (!(L(i) > 0.0)) return;
+      sum += 2.0 * std::log(L(i));
+    }
+    logdet[b] = sum;
+    inside[b] = 1;
+    if (!need_inverse) return;  // S_j is formed on demand by inverse(j)
+    const Eigen::MatrixXd& S = inverse(b);
+    ScaledProducts(block, S, &products_[b]);
     if (gradient) {
+      const Products& pr = products_[b];
+      term_gradient[b].resize(block.terms.size());
       for (size_t t = 0; t < block.terms.size(); ++t) {
         const StructuredTerm& term = block.terms[t];
         // Pᵀ S R = (S P)ᵀ R.
-        const Eigen::MatrixXd Gt =
+        term_gradient[b][t] =
             term.r_rows.empty()
-                ? Eigen::MatrixXd(-2.0 * term.P.transpose() * SR[t])
-                : Eigen::MatrixXd(-2.0 * SP[t](term.r_rows, Eigen::all).transpose());
-        for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
+                ? Eigen::MatrixXd(-2.0 * term.P.transpose() * pr.SR[t])
+                : Eigen::MatrixXd(-2.0 * pr.SP[t](term.r_rows, Eigen::all).transpose());
       }
     }
-    if (hessian) AccumulateHessian(block, SP, SR);
+  });
+  double phi = 0.0;
+  for (int b = 0; b < nb; ++b) {
+    if (!inside[b]) return false;
+    phi -= logdet[b];
   }
   if (value) *value = phi;
   if (gradient) {
+    // Gradient w.r.t. the full matrices (entries independent), mapped to flat at the end.
+    std::vector<Eigen::MatrixXd> G(vars.size());
+    for (size_t v = 0; v < vars.size(); ++v) G[v].setZero(vars[v].rows, vars[v].cols);
+    for (int b = 0; b < nb; ++b) {
+      for (size_t t = 0; t < blocks[b].terms.size(); ++t) {
+        for (const auto& [v, coefficient] : blocks[b].terms[t].vars) {
+          G[v] += coefficient * term_gradient[b][t];
+        }
+      }
+    }
     gradient->setZero(m);
     for (size_t v = 0; v < vars.size(); ++v) AddFlatGradient(vars[v], G[v], gradient);
   }
-  if (hessian) {
-    hessian->resize(m, m);
-    hessian->noalias() = accumulator_ + accumulator_.transpose();
-  }
+  if (hessian) AssembleHessian(hessian);
   return true;
 }
 
 void StructuredLmiBarrier::ScaledProducts(const StructuredBlock& block, const Eigen::MatrixXd& S,
-                                          std::vector<Eigen::MatrixXd>* SP_out,
-                                          std::vector<Eigen::MatrixXd>* SR_out) const {
-  std::vector<Eigen::MatrixXd>& SP = *SP_out;
-  std::vector<Eigen::MatrixXd>& SR = *SR_out;
+                                          Products* products) const {
+  std::vector<Eigen::MatrixXd>& SP = products->SP;
+  std::vector<Eigen::MatrixXd>& SR = products->SR;
   const size_t nt = block.terms.size();
   SP.resize(nt);
   SR.resize(nt);
@@ -504,71 +545,104 @@ void StructuredLmiBarrier::ScaledProducts(const StructuredBlock& block, const Ei
   }
 }
 
-void StructuredLmiBarrier::AccumulateHessian(const StructuredBlock& block,
-                                             const std::vector<Eigen::MatrixXd>& SP,
-                                             const std::vector<Eigen::MatrixXd>& SR) {
+// H = A + Aᵀ with A = Σ over blocks and term pairs t ≤ u of the kernels K_tu (structured_lmi.h)
+// scattered to the variable tiles: for t < u, A[v, w] += c_v c_w K_tu for v ∈ t, w ∈ u; for
+// t = u (K symmetric, K = U + Uᵀ + D with U strictly upper and D diagonal), A[v, w] +=
+// c_v c_w (U + D/2) for every ordered pair v, w ∈ t, which gives H[v, w] = c_v c_w K.
+//
+// Threads: slice τ of T owns the local columns [s·τ/T, s·(τ+1)/T) of every variable of s
+// unknowns, i.e. a fixed set of columns of A, and computes only those kernel columns. Every
+// entry of A is thus summed by one thread, in the order (block, t, u, v, w) whatever T is: the
+// result is the same bit for bit for any thread count.
+void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
   const std::vector<MatrixVariable>& vars = problem_.variables();
-  const size_t nt = block.terms.size();
-  Eigen::MatrixXd& M1t = m1t_;
-  Eigen::MatrixXd& M2 = m2_;
-  Eigen::MatrixXd& N1t = n1t_;
-  Eigen::MatrixXd& N2 = n2_;
-  Eigen::MatrixXd& K = kernel_;
-  for (size_t t = 0; t < nt; ++t) {
-    const StructuredTerm& tt = block.terms[t];
-    const MatrixVariable& vt = vars[tt.vars.front().first];
-    for (size_t u = t; u < nt; ++u) {
-      const StructuredTerm& tu = block.terms[u];
-      const MatrixVariable& vu = vars[tu.vars.front().first];
-      // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
-      // selections R are row gathers.
-      if (tu.r_rows.empty()) {
-        M1t.noalias() = SP[t].transpose() * tu.R;
-      } else {
-        M1t = SP[t](tu.r_rows, Eigen::all).transpose();
-      }
-      if (tt.r_rows.empty()) {
-        M2.noalias() = tt.R.transpose() * SP[u];
-        N2.noalias() = tt.R.transpose() * SR[u];
-      } else {
-        M2 = SP[u](tt.r_rows, Eigen::all);
-        N2 = SR[u](tt.r_rows, Eigen::all);
-      }
-      const bool prop_u = tu.vars.size() > 0 && vu.symmetric && std::isfinite(tu.p_over_r);
-      if (!prop_u) N1t.noalias() = SP[t].transpose() * tu.P;
-      ComputeKernel(vt, vu, t == u, tu.p_over_r, M1t, M2, N1t, N2, &K);
-      // H = A + Aᵀ: for t = u, A[v,v] += ½ c_v² K and A[v,w] += c_v c_w K once per pair
-      // v < w (K symmetric); for t < u, A[v,w] += c_v c_w K.
-      for (size_t iv = 0; iv < tt.vars.size(); ++iv) {
-        const auto [v, cv] = tt.vars[iv];
-        for (size_t iw = (t == u ? iv : 0); iw < tu.vars.size(); ++iw) {
-          const auto [w, cw] = tu.vars[iw];
-          const double weight = (t == u && iv == iw) ? 0.5 : 1.0;
-          accumulator_.block(vars[v].offset, vars[w].offset, K.rows(), K.cols()) +=
-              (weight * cv * cw) * K;
+  const std::vector<StructuredBlock>& blocks = problem_.blocks();
+  const int m = problem_.num_vars();
+  const int slices = std::max(1, threads_);
+  accumulator_.resize(m, m);
+  internal::RunTasks(slices, slices, [&](int slice) {
+    // Zero this slice's columns of A.
+    for (const MatrixVariable& w : vars) {
+      const int c0 = w.size() * slice / slices, c1 = w.size() * (slice + 1) / slices;
+      accumulator_.middleCols(w.offset + c0, c1 - c0).setZero();
+    }
+    Eigen::MatrixXd M1t, M2, N1t, N2, K;
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      const StructuredBlock& block = blocks[b];
+      const std::vector<Eigen::MatrixXd>& SP = products_[b].SP;
+      const std::vector<Eigen::MatrixXd>& SR = products_[b].SR;
+      const size_t nt = block.terms.size();
+      for (size_t t = 0; t < nt; ++t) {
+        const StructuredTerm& tt = block.terms[t];
+        const MatrixVariable& vt = vars[tt.vars.front().first];
+        for (size_t u = t; u < nt; ++u) {
+          const StructuredTerm& tu = block.terms[u];
+          const MatrixVariable& vu = vars[tu.vars.front().first];
+          const int su = vu.size();
+          const int c0 = su * slice / slices, c1 = su * (slice + 1) / slices;
+          if (c0 >= c1) continue;
+          // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
+          // selections R are row gathers.
+          if (tu.r_rows.empty()) {
+            M1t.noalias() = SP[t].transpose() * tu.R;
+          } else {
+            M1t = SP[t](tu.r_rows, Eigen::all).transpose();
+          }
+          if (tt.r_rows.empty()) {
+            M2.noalias() = tt.R.transpose() * SP[u];
+            N2.noalias() = tt.R.transpose() * SR[u];
+          } else {
+            M2 = SP[u](tt.r_rows, Eigen::all);
+            N2 = SR[u](tt.r_rows, Eigen::all);
+          }
+          const bool prop_u = vu.symmetric && std::isfinite(tu.p_over_r);
+          if (!prop_u) N1t.noalias() = SP[t].transpose() * tu.P;
+          const bool same = t == u;
+          ComputeKernel(vt, vu, same, tu.p_over_r, M1t, M2, N1t, N2, c0, c1, &K);
+          const int st = vt.size();
+          if (same) {
+            for (int c = c0; c < c1; ++c) K(c, c - c0) *= 0.5;  // U + D/2 (rows ≤ c only)
+          }
+          for (const auto& [v, cv] : tt.vars) {
+            for (const auto& [w, cw] : tu.vars) {
+              const double weight = cv * cw;
+              double* a = accumulator_.data() + static_cast<std::ptrdiff_t>(m) * vars[w].offset +
+                          vars[v].offset;
+              for (int c = c0; c < c1; ++c) {
+                double* column = a + static_cast<std::ptrdiff_t>(m) * c;
+                const double* k = K.data() + static_cast<std::ptrdiff_t>(st) * (c - c0);
+                const int rows = same ? c + 1 : st;
+                for (int r = 0; r < rows; ++r) column[r] += weight * k[r];
+              }
+            }
+          }
         }
       }
     }
-  }
+  });
+  hessian->resize(m, m);
+  // H = A + Aᵀ, by column slices (each entry one addition: no order to fix).
+  internal::RunTasks(slices, slices, [&](int slice) {
+    const int c0 = m * slice / slices, c1 = m * (slice + 1) / slices;
+    for (int c = c0; c < c1; ++c) {
+      hessian->col(c) = accumulator_.col(c) + accumulator_.row(c).transpose();
+    }
+  });
 }
 
 bool StructuredLmiBarrier::ScaledHessian(const std::vector<Eigen::MatrixXd>& S,
                                          Eigen::MatrixXd* hessian) {
-  const int m = problem_.num_vars();
   const size_t nb = problem_.blocks().size();
   if (S.size() != nb) return false;
-  accumulator_.setZero(m, m);
-  std::vector<Eigen::MatrixXd> SP, SR;
   for (size_t b = 0; b < nb; ++b) {
     const StructuredBlock& block = problem_.blocks()[b];
     if (S[b].rows() != block.dim() || S[b].cols() != block.dim() || !S[b].allFinite()) {
       return false;
     }
-    ScaledProducts(block, S[b], &SP, &SR);
-    AccumulateHessian(block, SP, SR);
   }
-  hessian->resize(m, m);
-  hessian->noalias() = accumulator_ + accumulator_.transpose();
+  internal::RunTasks(threads_, static_cast<int>(nb),
+                     [&](int b) { ScaledProducts(problem_.blocks()[b], S[b], &products_[b]); });
+  AssembleHessian(hessian);
   return true;
 }
 

@@ -14,7 +14,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "gyrosyn/solvers/barrier.h"
-#include "gyrosyn/solvers/primal_dual.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/solvers/structured_lmi.h"
 #include "lmi_structure.h"
 
@@ -81,11 +81,8 @@ void SynthesisOptions::Validate() const {
       fail(std::string(key) + ": must be a positive finite number (got " + number(value) + ")");
     }
   }
-  const std::vector<std::string> names = {"ipopt", "newton", "csdp",        "sdpa",
-                                          "dsdp",  "fast",   "fast-barrier"};
-  if (std::find(names.begin(), names.end(), solver) == names.end()) {
-    fail("solver: unknown solver '" + solver +
-         "' (expected ipopt, newton, csdp, sdpa, dsdp, fast or fast-barrier)");
+  if (solvers::FindSdpSolver(solver) == nullptr) {
+    fail("solver: " + solvers::UnknownSdpSolverMessage(solver));
   }
   for (double p : extra_speeds) {
     if (!std::isfinite(p) || p < 0.0) fail("extra_speeds: " + number(p) + " is not a speed ≥ 0");
@@ -178,41 +175,12 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
   if (warm) sdp_options.warm_start = &start;
   sdp_options.progress = opts.progress;
   sdp_options.cancel = opts.cancel;
+  // Every backend by name from the solver registry, on the structured problem (native for
+  // ipopt, newton, fast and fast-barrier; the external programs get its SDPA form).
+  result.solver = solvers::MakeSdpSolver(opts.solver)->Solve(s.problem, sdp_options);
   std::string fallback_note;
-  if (opts.solver == "fast" || opts.solver == "fast-barrier") {
-    // `fast`: the structured Newton matrix in a primal-dual (NT) interior-point method; if that
-    // does not converge (it cannot certify infeasibility), the structured barrier method through
-    // the native Newton centring, which can. `fast-barrier`: the barrier method alone.
-    const auto begin = std::chrono::steady_clock::now();
-    int pd_iterations = 0;
-    VectorXd pd_x;
-    solvers::SdpOptions barrier_options = sdp_options;
-    if (opts.solver == "fast") {
-      const solvers::ScaledNewtonMatrix newton_matrix = [&barrier](const std::vector<MatrixXd>& G,
-                                                                   MatrixXd* M) {
-        return barrier.ScaledHessian(G, M);
-      };
-      result.solver = solvers::SolvePrimalDual(barrier, s.problem.c(), newton_matrix, sdp_options);
-      if (result.solver.status != solvers::SdpStatus::kOptimal &&
-          result.solver.status != solvers::SdpStatus::kCancelled) {
-        fallback_note = result.solver.message + "; barrier method used instead";
-        pd_iterations = result.solver.iterations;
-        // Its best strictly feasible iterate (if any) is a warm start for the barrier method.
-        pd_x = result.solver.x;
-        if (pd_x.size() == s.problem.num_vars()) barrier_options.warm_start = &pd_x;
-      }
-    }
-    if (opts.solver == "fast-barrier" || !fallback_note.empty()) {
-      auto centering = solvers::MakeNewtonCentering();
-      result.solver = solvers::SolveBarrier(barrier, s.problem.c(), *centering, barrier_options);
-      result.solver.iterations += pd_iterations;
-    }
-    result.solver.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    result.solver.backend = opts.solver;
-  } else {
-    const solvers::SdpProblem sdp = s.problem.ToSdp("gain-scheduled LMIs");
-    result.solver = solvers::MakeSdpSolver(opts.solver)->Solve(sdp, sdp_options);
+  if (const auto it = result.solver.details.find("fallback"); it != result.solver.details.end()) {
+    fallback_note = it->second;
   }
 
   const solvers::SdpResult& r = result.solver;

@@ -15,7 +15,7 @@
 
 #include <toml++/toml.h>
 
-#include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/solver_registry.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -35,12 +35,7 @@ const std::vector<std::string> kAlgorithms = {"bobyqa", "cobyla", "sbplx", "neld
 const std::vector<std::string> kObjectives = {"response", "gamma"};
 constexpr int kMaxResponsePoints = 100001;
 
-std::vector<std::string> SolverNames() {
-  std::vector<std::string> names = solvers::SdpSolverNames();
-  names.push_back("fast");
-  names.push_back("fast-barrier");
-  return names;
-}
+std::vector<std::string> SolverNames() { return solvers::SdpSolverNames(); }
 
 std::string Join(const std::vector<std::string>& names) {
   std::string out;

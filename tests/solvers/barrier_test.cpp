@@ -207,7 +207,7 @@ TEST(SolveBarrier, WarmStartIsUsedAndChecked) {
   const Eigen::VectorXd wrong = Eigen::VectorXd::Ones(3);
   options.warm_start = &wrong;
   const SdpResult bad = SolveBarrier(barrier, tiny.problem.c, *newton, options);
-  EXPECT_EQ(bad.status, SdpStatus::kError);
+  EXPECT_EQ(bad.status, SdpStatus::kInvalidProblem);
   EXPECT_NE(bad.message.find("expected 2"), std::string::npos) << bad.message;
   const Eigen::VectorXd start = Eigen::Vector2d(2.0, 2.0);  // strictly feasible: no phase I
   options.warm_start = &start;

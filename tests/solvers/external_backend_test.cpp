@@ -16,6 +16,7 @@
 
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "solvers/tiny_problems.h"
 
 namespace gyrosyn::solvers {
@@ -54,6 +55,7 @@ TEST_P(ExternalTinyTest, ReachesTheAnalyticSolutionOrTheRightStatus) {
   std::string why;
   auto solver = SolverOrSkip(c.backend, &why);
   if (!solver) GTEST_SKIP() << why;
+  if (c.tiny.native_only) GTEST_SKIP() << "degenerate input, checked for the native backends";
   if (c.backend == "dsdp" && c.tiny.status == SdpStatus::kUnbounded) {
     // DSDP 5.8 stops these with "Infeasible Starting Point" / no verdict: it has no
     // unboundedness certificate for our (its dual) side. Check it does not claim a solution.
@@ -161,7 +163,7 @@ TEST(ExternalBackendTest, MissingProgramIsUnavailableWithTheReason) {
     EXPECT_FALSE(solver->available(&why));
     EXPECT_EQ(why, "program '" + program + "' not found on PATH");
     const SdpResult r = solver->Solve(testing::OneByOne().problem);
-    EXPECT_EQ(r.status, SdpStatus::kError);
+    EXPECT_EQ(r.status, SdpStatus::kUnavailable);
     EXPECT_THAT(r.message, HasSubstr("not found on PATH"));
   }
 }
@@ -177,7 +179,7 @@ TEST(ExternalBackendTest, TemporaryFilesAreRemoved) {
       auto solver = SolverOrSkip(name, &why);
       if (!solver) continue;
       const SdpResult r = solver->Solve(testing::TwoByTwo().problem);
-      EXPECT_NE(r.status, SdpStatus::kError) << r.BriefReport();
+      EXPECT_TRUE(IsSolved(r.status)) << r.BriefReport();
       EXPECT_TRUE(fs::is_empty(dir)) << name << " left files in " << dir;
     }
   }
@@ -192,7 +194,7 @@ TEST(ExternalBackendTest, UnknownOrNonNumericOptionsAreErrors) {
     SdpOptions options;
     options.backend_options["no_such_option"] = "1";
     SdpResult r = solver->Solve(testing::OneByOne().problem, options);
-    EXPECT_EQ(r.status, SdpStatus::kError);
+    EXPECT_EQ(r.status, SdpStatus::kInvalidProblem);
     EXPECT_THAT(r.message, HasSubstr("unknown " + std::string(name) + " option 'no_such_option'"));
     options.backend_options.clear();
     const std::string key = std::string(name) == "csdp"   ? "objtol"
@@ -200,7 +202,7 @@ TEST(ExternalBackendTest, UnknownOrNonNumericOptionsAreErrors) {
                                                           : "gaptol";
     options.backend_options[key] = "1e-3; rm -rf /";
     r = solver->Solve(testing::OneByOne().problem, options);
-    EXPECT_EQ(r.status, SdpStatus::kError);
+    EXPECT_EQ(r.status, SdpStatus::kInvalidProblem);
     EXPECT_THAT(r.message, HasSubstr("must be a number"));
     // A valid override is passed through: a loose tolerance still solves.
     options.backend_options[key] = "1e-4";
@@ -228,7 +230,7 @@ TEST(ExternalBackendTest, CancelFlagAndTimeLimitStopTheProgram) {
     SdpOptions limited;
     limited.time_limit = 0.02;
     r = solver->Solve(p, limited);
-    EXPECT_EQ(r.status, SdpStatus::kError) << r.BriefReport();
+    EXPECT_EQ(r.status, SdpStatus::kTimeLimit) << r.BriefReport();
     EXPECT_THAT(r.message, HasSubstr("time limit"));
     EXPECT_LT(r.seconds, 5.0);
   }

@@ -1,7 +1,9 @@
 // The Ipopt centring of the barrier method (backend "ipopt", MakeIpoptCentering): its early stop
-// at the requested Newton decrement, LastNewtonSystem, one Hessian evaluation per iteration, the
-// dense linear solver it gives Ipopt by default and Ipopt options passed through (linear_solver
-// = mumps selects Ipopt's own MUMPS path, which must reach the same centre).
+// once the self-concordance bound on the Newton decrement is below the requested threshold (the
+// bound is an upper bound of the true decrement), LastNewtonSystem, at most one Hessian
+// evaluation per Ipopt solve (Ipopt runs chord steps on the Hessian the centring factorised),
+// Ipopt options passed through (the log names the linear solver; the retired custom linear
+// solver is refused), and the centre it reaches against the native Newton centring.
 //
 // Oracles are computed here independently of the code under test: the Newton decrement
 // λ(x) = √(gᵀH⁻¹g), g = t·c + ∇φ(x), H = ∇²φ(x), by a dense LDLT of the barrier's Hessian.
@@ -20,6 +22,7 @@
 #include "gyrosyn/solvers/barrier.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 
 namespace gyrosyn::solvers {
 namespace {
@@ -136,13 +139,14 @@ TEST(IpoptCenteringTest, StopsOnceTheDecrementIsBelowTheTolerance) {
     EXPECT_EQ(r.backend_status, "User_Requested_Stop");  // stopped by the decrement test
     double lambda = 0.0;
     ASSERT_TRUE(NewtonSystem(base, s.problem.c, s.t, x, &lambda)) << "left the cone";
-    EXPECT_NEAR(lambda, r.decrement, 1e-6 * (1.0 + lambda));
+    // The reported decrement is the bound λ̃/(1 − r) ≥ λ, which the test stopped on.
+    EXPECT_LE(lambda, r.decrement * (1.0 + 1e-6) + 1e-12);
     ExpectCentred(lambda, tolerance, r.iterations);
     EXPECT_GE(r.iterations, 1);
     EXPECT_GE(r.iterations, previous_iterations);  // a tighter tolerance never needs fewer
     previous_iterations = r.iterations;
-    // Gradient and Hessian once per Ipopt iterate (the start included), never again for the
-    // same point: eval_grad_f, eval_h and the decrement test share one evaluation.
+    // Chord steps: a Hessian only at the start of each Ipopt solve (the start included), never
+    // one per Ipopt iterate once the chord steps converge.
     EXPECT_LE(barrier.hessian_evaluations, r.iterations + 1);
   }
 }
@@ -162,13 +166,16 @@ TEST(IpoptCenteringTest, CentredStartNeedsNoIteration) {
   EXPECT_EQ(x, centre);
 }
 
-TEST(IpoptCenteringTest, LastNewtonSystemMatchesAFreshSolve) {
+TEST(IpoptCenteringTest, LastNewtonSystemIsTheFactorisedOne) {
   Start s;
   if (!LoadStart("control2", &s)) FAIL() << "SDPLIB control2 missing (tests/data/sdplib)";
   SdpLmiBarrier barrier(s.problem);
   const auto centering = MakeIpoptCentering({}, false);
   Eigen::VectorXd step, tangent;
   EXPECT_FALSE(centering->LastNewtonSystem(s.problem.c, &step, &tangent)) << "before any Center";
+  // Centred after chord steps: the system of the Hessian at the last refresh point x0, with
+  // the gradient at x: a descent direction for f and a direction that raises cᵀx, close to the
+  // exact ones (x is within ‖x − x0‖_x0 < 0.5 of x0).
   Eigen::VectorXd x = s.x;
   const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 0.8, 100, &x, nullptr);
   ASSERT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
@@ -177,6 +184,14 @@ TEST(IpoptCenteringTest, LastNewtonSystemMatchesAFreshSolve) {
   Eigen::VectorXd expected_step, expected_tangent;
   ASSERT_TRUE(
       NewtonSystem(barrier, s.problem.c, s.t, x, &lambda, &expected_step, &expected_tangent));
+  EXPECT_GT(step.dot(expected_step), 0.0);
+  EXPECT_GT(tangent.dot(s.problem.c), 0.0);
+  EXPECT_LT(RelativeDifference(tangent, expected_tangent), 0.75);
+  // Centred at the start (no Ipopt iteration): the exact system at x.
+  const CenteringResult again = centering->Center(barrier, s.problem.c, s.t, 1.0, 100, &x, nullptr);
+  ASSERT_EQ(again.status, CenteringResult::Status::kCentered) << again.message;
+  ASSERT_EQ(again.iterations, 0);
+  ASSERT_TRUE(centering->LastNewtonSystem(s.problem.c, &step, &tangent));
   EXPECT_LT(RelativeDifference(step, expected_step), 1e-6);
   EXPECT_LT(RelativeDifference(tangent, expected_tangent), 1e-6);
   // Not centred (iteration limit): no Newton system to offer.
@@ -187,32 +202,37 @@ TEST(IpoptCenteringTest, LastNewtonSystemMatchesAFreshSolve) {
   EXPECT_FALSE(centering->LastNewtonSystem(s.problem.c, &step, &tangent));
 }
 
-TEST(IpoptCenteringTest, MumpsOptionReachesTheSameCentre) {
+TEST(IpoptCenteringTest, ReachesTheCentreOfTheNewtonCentring) {
   Start s;
   if (!LoadStart("control2", &s)) FAIL() << "SDPLIB control2 missing (tests/data/sdplib)";
   SdpLmiBarrier barrier(s.problem);
-  // From a point close to the centre (λ ≤ 1e-2) both reach λ ≤ 1e-7 in a few Newton steps.
+  // From a point close to the centre (λ ≤ 1e-2) every centring reaches λ ≤ 1e-5 in a few steps
+  // (the Newton centring's stagnation rule would accept λ < 0.9 after six steps otherwise; at
+  // this t, a decrement much below 1e-6 is beyond what the oracle's LDLT resolves).
   Eigen::VectorXd near = s.x;
-  ASSERT_EQ(MakeIpoptCentering({}, false)
-                ->Center(barrier, s.problem.c, s.t, 1e-2, 100, &near, nullptr)
-                .status,
-            CenteringResult::Status::kCentered);
+  ASSERT_EQ(
+      MakeNewtonCentering()->Center(barrier, s.problem.c, s.t, 1e-2, 100, &near, nullptr).status,
+      CenteringResult::Status::kCentered);
   std::map<std::string, Eigen::VectorXd> centres;
-  for (const std::string solver : {"custom", "mumps"}) {
+  for (const std::string solver : {"ipopt", "ipopt-mumps", "newton"}) {
     SCOPED_TRACE(solver);
-    const auto centering = MakeIpoptCentering({{"linear_solver", solver}}, false);
+    std::unique_ptr<CenteringSolver> centering =
+        solver == "newton"        ? MakeNewtonCentering()
+        : solver == "ipopt-mumps" ? MakeIpoptCentering({{"linear_solver", "mumps"}}, false)
+                                  : MakeIpoptCentering({}, false);
     Eigen::VectorXd x = near;
-    const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 1e-7, 100, &x, nullptr);
+    const CenteringResult r = centering->Center(barrier, s.problem.c, s.t, 1e-5, 100, &x, nullptr);
     ASSERT_EQ(r.status, CenteringResult::Status::kCentered) << r.message;
-    EXPECT_LT(r.iterations, 6);
+    EXPECT_LT(r.iterations, 10);
     double lambda = 0.0;
     ASSERT_TRUE(NewtonSystem(barrier, s.problem.c, s.t, x, &lambda));
-    EXPECT_LE(lambda, 1e-7 * (1.0 + 1e-6));
+    EXPECT_LE(lambda, 1e-5 * (1.0 + 1e-3));
     centres[solver] = x;
   }
-  // The centre is the unique minimiser of t·cᵀx + φ(x): both linear solvers find it.
-  EXPECT_LT(RelativeDifference(centres["custom"], centres["mumps"]), 1e-7)
-      << RelativeDifference(centres["custom"], centres["mumps"]);
+  // The centre is the unique minimiser of t·cᵀx + φ(x): every centring finds it.
+  EXPECT_LT(RelativeDifference(centres["ipopt"], centres["newton"]), 1e-5)
+      << RelativeDifference(centres["ipopt"], centres["newton"]);
+  EXPECT_EQ(centres["ipopt"], centres["ipopt-mumps"]);  // mumps is Ipopt's default
 }
 
 // Ipopt options reach Ipopt (here its log file), and the log names the linear solver used.
@@ -237,27 +257,43 @@ TEST(IpoptCenteringTest, OptionsPassThroughAndNameTheLinearSolver) {
     ASSERT_TRUE(in) << "Ipopt wrote no " << log;
     std::stringstream text;
     text << in.rdbuf();
-    const std::string expected =
-        "running with linear solver " + (solver.empty() ? std::string("custom") : solver);
-    EXPECT_NE(text.str().find(expected), std::string::npos) << text.str().substr(0, 400);
+    EXPECT_NE(text.str().find("running with linear solver mumps"), std::string::npos)
+        << text.str().substr(0, 400);
+    // hessian_constant: Ipopt asks for the Hessian once per solve (every solve's statistics).
+    const std::string key = "Number of Lagrangian Hessian evaluations";
+    int solves = 0;
+    for (size_t at = text.str().find(key); at != std::string::npos;
+         at = text.str().find(key, at + 1)) {
+      ++solves;
+      const size_t equals = text.str().find('=', at);
+      EXPECT_EQ(std::stoi(text.str().substr(equals + 1)), 1) << text.str().substr(at, 80);
+    }
+    EXPECT_GE(solves, 1) << text.str().substr(0, 2000);
     std::remove(log.c_str());
   }
+  std::string error, linear_solver;
+  EXPECT_TRUE(CheckIpoptOptions({}, &error, &linear_solver)) << error;
+  EXPECT_EQ(linear_solver, "mumps");
+  EXPECT_FALSE(CheckIpoptOptions({{"linear_solver", "custom"}}, &error));
+  EXPECT_NE(error.find("public interface"), std::string::npos) << error;
+  EXPECT_FALSE(CheckIpoptOptions({{"hessian_constant", "no"}}, &error));
+  EXPECT_FALSE(CheckIpoptOptions({{"no_such_option", "1"}}, &error));
+  EXPECT_NE(error.find("no_such_option"), std::string::npos) << error;
 }
 
-// The whole backend with Ipopt's MUMPS path agrees with the default (dense) path.
-TEST(IpoptCenteringTest, SdpSolveWithMumpsAgreesWithDefault) {
+// The whole backend agrees with the newton backend.
+TEST(IpoptCenteringTest, SdpSolveAgreesWithNewton) {
   const std::string path = std::string(GYROSYN_SDPLIB_DIR) + "/control2.dat-s";
   if (!std::ifstream(path)) FAIL() << "SDPLIB data missing (tests/data/sdplib): " << path;
   const SdpProblem problem = ReadSdpaFile(path);
-  const auto solver = MakeSdpSolver("ipopt");
-  const SdpResult dense = solver->Solve(problem);
-  SdpOptions options;
-  options.backend_options["linear_solver"] = "mumps";
-  const SdpResult mumps = solver->Solve(problem, options);
-  ASSERT_EQ(dense.status, SdpStatus::kOptimal) << dense.BriefReport();
-  ASSERT_EQ(mumps.status, SdpStatus::kOptimal) << mumps.BriefReport();
-  EXPECT_NEAR(dense.objective, 8.3, 1e-6 * 8.3);
-  EXPECT_NEAR(dense.objective, mumps.objective, 1e-7 * 8.3);
+  const SdpResult ipopt = MakeSdpSolver("ipopt")->Solve(problem);
+  const SdpResult newton = MakeSdpSolver("newton")->Solve(problem);
+  ASSERT_EQ(ipopt.status, SdpStatus::kOptimal) << ipopt.BriefReport();
+  ASSERT_EQ(newton.status, SdpStatus::kOptimal) << newton.BriefReport();
+  EXPECT_NEAR(ipopt.objective, 8.3, 1e-6 * 8.3);
+  EXPECT_NEAR(ipopt.objective, newton.objective, 1e-7 * 8.3);
+  EXPECT_EQ(ipopt.details.at("linear_solver"), "mumps");
+  EXPECT_EQ(ipopt.details.at("ipopt_status"), ipopt.backend_status);
 }
 
 // One centring object serves barriers of different sizes in turn (phase I has m + 1 variables):

@@ -13,6 +13,7 @@
 
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 
 namespace gyrosyn::solvers {
 namespace {

@@ -16,6 +16,7 @@
 #include "gyrosyn/solvers/barrier.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "solvers/sparse_problems.h"
 
 namespace gyrosyn::solvers {
@@ -227,7 +228,7 @@ TEST(SparseNewton, AutoKeepsSmallOrDenseProblemsDense) {
 TEST(SparseNewton, BadLinearSolverOptionIsAnError) {
   const SdpProblem small = BlockSparseProblem(3, 2, 3, false, 1);
   const SdpResult r = SolveNewton(small, "cholmod");
-  EXPECT_EQ(r.status, SdpStatus::kError);
+  EXPECT_EQ(r.status, SdpStatus::kInvalidProblem);
   EXPECT_NE(r.message.find("linear_solver"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("auto, dense, sparse"), std::string::npos) << r.message;
 }

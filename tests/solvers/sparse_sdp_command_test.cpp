@@ -55,7 +55,8 @@ TEST_F(SparseSdpCommandTest, BadLinearSolverFlagsExitTwo) {
   const cli_test::RunResult other = cli_test::RunGyrosyn(
       "sparse_sdp", "sdp '" + file_ + "' --solver ipopt --linear-solver dense");
   EXPECT_EQ(other.code, 2) << other.output;
-  EXPECT_THAT(other.output, HasSubstr("--linear-solver applies to --solver newton only"));
+  EXPECT_THAT(other.output,
+              HasSubstr("--linear-solver applies to --solver newton, fast or fast-barrier only"));
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // Tiny SDPs with analytic solutions, shared by the tests of every backend.
 //
-// Convention (SPEC §7): minimise cᵀx subject to F_j(x) = Σ_i x_i F_ij − F_0j ⪰ 0.
+// Convention (docs/formats.md): minimise cᵀx subject to F_j(x) = Σ_i x_i F_ij − F_0j ⪰ 0.
 // Each problem carries its expected status and, when optimal, the optimum and minimiser.
 //
 //   for (const TinyProblem& t : TinyProblems()) { ... t.problem, t.status, t.objective, t.x ... }
@@ -24,6 +24,11 @@ struct TinyProblem {
   SdpStatus status = SdpStatus::kOptimal;
   double objective = std::numeric_limits<double>::quiet_NaN();  ///< cᵀx* (NaN if not optimal)
   Eigen::VectorXd x;                                            ///< x* (empty if not optimal)
+  /// The LMIs have no strictly feasible point: a barrier method may only reach a relaxation
+  /// (status kInaccurate, F(x) ⪰ −εI), never report infeasible.
+  bool no_interior = false;
+  /// Degenerate input that the external programs need not handle (checked for ours only).
+  bool native_only = false;
 };
 
 /// min x  s.t.  x − 1 ⪰ 0 (1×1).  x* = 1, optimum 1.
@@ -136,8 +141,90 @@ inline TinyProblem Unbounded() {
   return t;
 }
 
+/// Feasible without interior: min x s.t. diag(x, 0) ⪰ 0 (the second row is zero in F0 and F1).
+/// x* = 0, optimum 0 (CSDP: optimal 0).
+inline TinyProblem ZeroRow() {
+  SdpBuilder b(1);
+  const int blk = b.AddBlock(2);
+  b.SetObjective(0, 1.0);
+  b.Add(blk, 0, 0, 0, 1.0);
+  TinyProblem t{"zero_row", b.Build("zero_row"), SdpStatus::kOptimal, 0.0,
+                Eigen::VectorXd::Zero(1)};
+  return t;
+}
+
+/// An all-zero constraint next to a real one: min x s.t. x − 1 ⪰ 0 and 0 ⪰ 0 (a 1×1 block with
+/// no entries). x* = 1, optimum 1.
+inline TinyProblem ZeroBlock() {
+  SdpBuilder b(1);
+  const int blk = b.AddBlock(1);
+  b.AddBlock(1);  // all zero
+  b.SetObjective(0, 1.0);
+  b.Add(blk, 0, 0, 0, 1.0);
+  b.Add(blk, -1, 0, 0, 1.0);
+  TinyProblem t{"zero_block", b.Build("zero_block"), SdpStatus::kOptimal, 1.0,
+                Eigen::VectorXd::Constant(1, 1.0)};
+  t.native_only = true;  // DSDP rejects an empty block
+  return t;
+}
+
+/// Feasible, no interior, no zero row to remove: min x1 + x2 s.t. [x1] ⪰ 0, [−x1] ⪰ 0,
+/// [x2 − 1] ⪰ 0, i.e. x1 = 0. x* = (0, 1), optimum 1.
+inline TinyProblem NoInterior() {
+  SdpBuilder b(2);
+  const int up = b.AddBlock(1), down = b.AddBlock(1), other = b.AddBlock(1);
+  b.SetObjective(0, 1.0);
+  b.SetObjective(1, 1.0);
+  b.Add(up, 0, 0, 0, 1.0);
+  b.Add(down, 0, 0, 0, -1.0);
+  b.Add(other, 1, 0, 0, 1.0);
+  b.Add(other, -1, 0, 0, 1.0);
+  Eigen::VectorXd x(2);
+  x << 0.0, 1.0;
+  TinyProblem t{"no_interior", b.Build("no_interior"), SdpStatus::kOptimal, 1.0, x};
+  t.no_interior = true;
+  t.native_only = true;  // the external programs may stop short of optimal here
+  return t;
+}
+
+/// Unbounded through a free variable: min x1 + x2 s.t. x1 − 1 ⪰ 0 (x2 appears in no block),
+/// the SDPA file `2 1 1 / 1 1 / 0 1 1 1 1 / 1 1 1 1 1`.
+inline TinyProblem FreeVariable() {
+  SdpBuilder b(2);
+  const int blk = b.AddBlock(1);
+  b.SetObjective(0, 1.0);
+  b.SetObjective(1, 1.0);
+  b.Add(blk, 0, 0, 0, 1.0);
+  b.Add(blk, -1, 0, 0, 1.0);
+  TinyProblem t;
+  t.name = "free_variable";
+  t.problem = b.Build("free_variable");
+  t.status = SdpStatus::kUnbounded;
+  t.native_only = true;  // CSDP reports it, DSDP/SDPA need not
+  return t;
+}
+
+/// Unbounded through a direction, not a variable: min x1 − x2 s.t. [x1 + x2 − 1] ⪰ 0; the
+/// direction (−1, 1) keeps the block constant and lowers cᵀx.
+inline TinyProblem RecessionDirection() {
+  SdpBuilder b(2);
+  const int blk = b.AddBlock(1);
+  b.SetObjective(0, 1.0);
+  b.SetObjective(1, -1.0);
+  b.Add(blk, 0, 0, 0, 1.0);
+  b.Add(blk, 1, 0, 0, 1.0);
+  b.Add(blk, -1, 0, 0, 1.0);
+  TinyProblem t;
+  t.name = "recession_direction";
+  t.problem = b.Build("recession_direction");
+  t.status = SdpStatus::kUnbounded;
+  t.native_only = true;
+  return t;
+}
+
 inline std::vector<TinyProblem> TinyProblems() {
-  return {OneByOne(), TwoByTwo(), Lyapunov(), DiagonalBlock(), Infeasible(), Unbounded()};
+  return {OneByOne(), TwoByTwo(),  Lyapunov(),   DiagonalBlock(), Infeasible(),        Unbounded(),
+          ZeroRow(),  ZeroBlock(), NoInterior(), FreeVariable(),  RecessionDirection()};
 }
 
 }  // namespace gyrosyn::solvers::testing

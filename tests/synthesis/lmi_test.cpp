@@ -8,6 +8,7 @@
 
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
 #include "synthesis/lmi_test_plants.h"
 

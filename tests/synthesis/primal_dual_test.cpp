@@ -172,7 +172,7 @@ TEST(PrimalDualTest, InfeasibleAndUnboundedProblemsAreNotReportedOptimal) {
     SCOPED_TRACE(infeasible ? "infeasible" : "unbounded");
     StructuredLmiBarrier barrier(ScalarProblem(infeasible));
     const SdpResult pd = SolvePd(&barrier);
-    EXPECT_EQ(pd.status, SdpStatus::kError);
+    EXPECT_EQ(solvers::ToStatusClass(pd.status), "error") << solvers::ToString(pd.status);
     EXPECT_FALSE(pd.message.empty());
     // The barrier method, the fallback of the fast path, certifies what it is.
     const SdpResult reference = SolveWithBarrier(&barrier);

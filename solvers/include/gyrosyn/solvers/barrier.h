@@ -12,8 +12,9 @@
 //
 // Any LmiBarrier can be driven by SolveBarrier(): the generic SdpLmiBarrier below (sparse
 // coefficient matrices, for SDPA files) and structured ones written for a particular LMI family
-// (e.g. the controller-synthesis LMIs of SPEC §10). Centring is delegated to a CenteringSolver:
-// our own damped Newton ("newton") or an Ipopt solve of the centring NLP ("ipopt").
+// (e.g. the controller-synthesis LMIs, docs/synthesis.md). Centring is delegated to a
+// CenteringSolver: our own damped Newton ("newton") or an Ipopt solve of the centring NLP
+// ("ipopt").
 //
 // Objects here are not thread-safe: an LmiBarrier keeps the workspace of its last evaluation.
 #pragma once
@@ -86,6 +87,35 @@ class LmiBarrier {
   virtual bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift,
                               double* value, Eigen::VectorXd* gradient,
                               Eigen::SparseMatrix<double>* hessian);
+
+  // Primal-dual Newton matrices (optional). A primal-dual method with per-block scalings G_j
+  // (e.g. Nesterov–Todd) solves with M_ik = Σ_j tr(G_j L_ij G_j L_kj): the barrier Hessian with
+  // F_j(x)⁻¹ replaced by G_j, with the same structure.
+
+  /// M (m × m, full symmetric) for symmetric G_j (dim_j × dim_j; for a diagonal block only the
+  /// diagonal of G_j is read). False when not implemented, or G does not fit or is not finite.
+  virtual bool ScaledHessian(const std::vector<Eigen::MatrixXd>& G, Eigen::MatrixXd* M) {
+    (void)G;
+    (void)M;
+    return false;
+  }
+  /// The LOWER triangle of M into *M, which must have the structure of HessianPattern() (only
+  /// its values are overwritten). False when not implemented (the default).
+  virtual bool ScaledHessianSparse(const std::vector<Eigen::MatrixXd>& G,
+                                   Eigen::SparseMatrix<double>* M) {
+    (void)G;
+    (void)M;
+    return false;
+  }
+
+  /// Threads for the Hessian / Newton-matrix assembly (≥ 1). Implementations sum with a fixed
+  /// order (every entry is accumulated by one thread, in block order), so that the result is
+  /// bit-identical for any count; those that cannot parallelise ignore it.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
+
+ protected:
+  int threads_ = 1;
 };
 
 /// The barrier of an SdpProblem, exploiting the sparsity and low rank of the F_ij: per block,
@@ -112,6 +142,11 @@ class SdpLmiBarrier final : public LmiBarrier {
   const Eigen::SparseMatrix<double>* HessianPattern() override;
   bool EvaluateSparse(const Eigen::Ref<const Eigen::VectorXd>& x, double shift, double* value,
                       Eigen::VectorXd* gradient, Eigen::SparseMatrix<double>* hessian) override;
+  /// Assembled like the Hessian, with S_j = G_j (dense blocks: the row cover of every F_k;
+  /// diagonal blocks: diag(G_j)²).
+  bool ScaledHessian(const std::vector<Eigen::MatrixXd>& G, Eigen::MatrixXd* M) override;
+  bool ScaledHessianSparse(const std::vector<Eigen::MatrixXd>& G,
+                           Eigen::SparseMatrix<double>* M) override;
 
  private:
   struct Impl;
@@ -187,10 +222,12 @@ class CenteringSolver {
   virtual CenteringResult Center(LmiBarrier& barrier, const Eigen::VectorXd& c, double t,
                                  double decrement_tolerance, int max_iterations, Eigen::VectorXd* x,
                                  const std::function<bool(const Eigen::VectorXd&)>& stop) = 0;
-  /// Optional, right after Center() returned kCentered: the Newton step d = −H⁻¹(t·c + ∇φ) at
-  /// the returned x and v = H⁻¹c (H = ∇²φ(x)), from the factorisation Center() already holds.
-  /// SolveBarrier's predictor uses them; the default returns false and the driver then
-  /// evaluates and factorises the Hessian itself.
+  /// Optional, right after Center() returned kCentered: the Newton step d = −H⁻¹(t·c + ∇φ(x))
+  /// at the returned x and v = H⁻¹c, from the factorisation Center() already holds, where H is
+  /// ∇²φ at x or (a chord method, e.g. the Ipopt centring) at a point x0 with ‖x − x0‖_x0 < 1,
+  /// whose Hessian is within a factor (1 − ‖x − x0‖_x0)^±2 of ∇²φ(x). SolveBarrier's predictor
+  /// uses them; the default returns false and the driver then evaluates and factorises the
+  /// Hessian itself.
   virtual bool LastNewtonSystem(const Eigen::VectorXd& c, Eigen::VectorXd* step,
                                 Eigen::VectorXd* tangent) {
     (void)c;
@@ -226,11 +263,22 @@ NewtonLinearSolver::Kind ParseNewtonLinearSolver(const std::string& name, const 
 /// centrings names the path taken: "linear solver: dense" or "linear solver: sparse (...)".
 std::unique_ptr<CenteringSolver> MakeNewtonCentering();
 std::unique_ptr<CenteringSolver> MakeNewtonCentering(const NewtonLinearSolver& linear_solver);
-/// One Ipopt solve per centring (exact gradient and lower-triangle Hessian; eval_f returns false
-/// outside the cone). `ipopt_options` are passed to Ipopt as name → value (numeric values are
-/// recognised as such); Ipopt is quiet unless they say otherwise or `verbose`.
+/// Ipopt solves the centrings, through its public interface only (any Ipopt ≥ 3.11): each
+/// Ipopt solve starts from a point x0 whose Hessian H0 = ∇²φ(x0) the centring has evaluated and
+/// factorised for its own decrement test, and runs with hessian_constant = yes on H0, so that
+/// Ipopt factorises once per solve (MUMPS by default) and its iterations are chord-Newton steps
+/// with its line search (eval_f returns false outside the cone). The centring stops Ipopt once
+/// the self-concordance bound λ(x) ≤ λ̃/(1 − ‖x − x0‖_x0) on the Newton decrement, λ̃ measured
+/// with H0, is below the threshold, and restarts it from a fresh Hessian when the chord steps
+/// stall. `ipopt_options` are passed to Ipopt as name → value (numeric values are recognised as
+/// such); Ipopt is quiet unless they say otherwise or `verbose`. backend_status is Ipopt's
+/// return status of the last solve ("User_Requested_Stop" when the decrement test stopped it).
 std::unique_ptr<CenteringSolver> MakeIpoptCentering(
     const std::map<std::string, std::string>& ipopt_options, bool verbose);
+/// Whether Ipopt accepts these options (with the centring's own); false with the reason.
+/// *linear_solver (if non-null) receives the linear solver Ipopt will use (e.g. "mumps").
+bool CheckIpoptOptions(const std::map<std::string, std::string>& ipopt_options, std::string* error,
+                       std::string* linear_solver = nullptr);
 
 /// Tuning of the barrier method (SdpOptions carries tolerance, limits, warm start, callbacks).
 struct BarrierSettings {
@@ -260,6 +308,10 @@ struct BarrierSettings {
   /// Linear algebra of the Newton systems the driver solves itself (initial t, certificate,
   /// predictor fallback); the "newton" backend passes the same value to its centring.
   NewtonLinearSolver linear_solver;
+  /// t of the first phase-II centring when the warm start is strictly feasible (0: estimated
+  /// from the start, the t that best centres it). "fast" passes ν/⟨X,Y⟩ of its primal-dual
+  /// iterate, which is nearly the centre for that t.
+  double initial_t = 0.0;
 };
 
 /// Phase-I objective weight of the SDPA backends (see BarrierSettings::phase1_objective_weight).

@@ -13,7 +13,8 @@
 // method needs 80–150 Newton steps (phase I included).
 //
 // The method does not certify infeasibility or unboundedness: when it does not converge it
-// returns kError with the reason, and callers fall back to SolveBarrier, which does.
+// returns kNumericalError (diverging iterates, no progress), kIterationLimit or kTimeLimit with
+// the reason, and callers fall back to SolveBarrier, which certifies (backend "fast").
 #pragma once
 
 #include <functional>
@@ -35,20 +36,34 @@ struct PrimalDualSettings {
   double step_fraction = 0.98;  ///< τ: steps go this fraction of the way to the cone boundary
   bool second_order = true;     ///< Mehrotra's second-order correction in the corrector
   int max_iterations = 100;     ///< interior-point iterations (also capped by SdpOptions)
+  /// Iterations without a 10% decrease of the merit ⟨X,Y⟩/scale + residuals after which the
+  /// method gives up (ill-conditioned problems stall near the optimum: the barrier fallback
+  /// then finishes from the best iterate).
+  int stall_iterations = 8;
   /// Converged when ⟨X, Y⟩ and |cᵀx − dual| are ≤ SdpOptions::tolerance·(1 + |cᵀx| + |dual|)
   /// (the relative gap of DIMACS and CSDP) and the residuals ‖R‖/(1 + ‖F(0)‖) and
   /// ‖r‖/(1 + ‖c‖) are ≤ this.
   double feasibility_tolerance = 1e-8;  ///< CSDP's default for both residuals
+  /// How the Newton matrix is factorised by the LmiBarrier overload of SolvePrimalDual: the
+  /// rule of the Newton centring (CHOLMOD for a sparse Hessian structure, else dense).
+  NewtonLinearSolver linear_solver;
 };
 
 /// Solves the SDP of `lmi` (which supplies F_j(0), L_ij via BlockValue and A* via Adjoint) with
 /// objective c. Starts from SdpOptions::warm_start if it is strictly feasible (X = F(x)), else
 /// from x = 0 with scaled identities. kOptimal only if converged and F(x) ≻ 0 (checked by
-/// Cholesky); otherwise kError (did not converge: infeasible, unbounded or ill-posed suspect)
-/// or kCancelled. Fills x, objective, dual_objective, duality_gap, Z (= Y), errors,
-/// iterations; `seconds` is left 0.
+/// Cholesky); otherwise kNumericalError / kIterationLimit / kTimeLimit (did not converge:
+/// infeasible, unbounded or ill-posed suspect) or kCancelled. Fills x, objective,
+/// dual_objective, duality_gap, Z (= Y), errors, iterations, details; `seconds` is left 0. On
+/// failure x is the best strictly feasible iterate (if any) and duality_gap its ⟨X,Y⟩. The
+/// Newton matrix is dense, from newton_matrix.
 SdpResult SolvePrimalDual(const LmiBarrier& lmi, const Eigen::VectorXd& c,
                           const ScaledNewtonMatrix& newton_matrix, const SdpOptions& options,
+                          const PrimalDualSettings& settings = {});
+/// The same with the Newton matrix from lmi.ScaledHessian(), or from lmi.ScaledHessianSparse()
+/// factorised by CHOLMOD when settings.linear_solver picks the sparse path for lmi's Hessian
+/// structure (SdpLmiBarrier on a block-sparse SDP); lmi's thread count applies to the assembly.
+SdpResult SolvePrimalDual(LmiBarrier& lmi, const Eigen::VectorXd& c, const SdpOptions& options,
                           const PrimalDualSettings& settings = {});
 
 }  // namespace gyrosyn::solvers

@@ -1,4 +1,4 @@
-// Semidefinite programs in the SDPA convention (SPEC §7):
+// Semidefinite programs in the SDPA convention (docs/formats.md):
 //
 //   minimise   cᵀx   over x ∈ R^m
 //   subject to F_j(x) = Σ_i x_i F_ij − F_0j ⪰ 0   for every block j.

@@ -1,4 +1,4 @@
-// SDPA sparse format (.dat-s) reader and writer (SPEC §7).
+// SDPA sparse format (.dat-s) reader and writer (docs/formats.md).
 //
 // Reader: accepts comments ('"' or '*' lines before the data), `{ } , ( )` as separators in the
 // block-structure and c lines, entries of one triangle (mirrored), negative block sizes for

@@ -1,4 +1,4 @@
-// Structured LMIs over matrix variables, and a fast log-det barrier for them (SPEC §10).
+// Structured LMIs over matrix variables, and a fast log-det barrier for them (docs/solvers.md).
 //
 // A structured LMI problem has matrix decision variables V_v (general r×c, or symmetric k×k)
 // and blocks of the form
@@ -92,6 +92,10 @@ class StructuredLmiProblem {
   /// The same problem in SDPA form (min cᵀx, Σ x_i F_i − F_0 ⪰ 0) with the flat variable order.
   SdpProblem ToSdp(const std::string& name = "") const;
 
+  /// Checks what AddTerm cannot: at least one variable and one block, finite c, constants, P
+  /// and R. Returns false and sets *error (naming the block or variable) otherwise.
+  bool IsValid(std::string* error) const;
+
  private:
   std::vector<MatrixVariable> variables_;
   std::vector<StructuredBlock> blocks_;
@@ -100,10 +104,14 @@ class StructuredLmiProblem {
 };
 
 /// The log-det barrier of a StructuredLmiProblem, as an LmiBarrier for SolveBarrier (both the
-/// `newton` and the `ipopt` centring). Same value, gradient and Hessian as SdpLmiBarrier on
-/// problem.ToSdp(), assembled from the per-block products of the file comment: O(m²) per block
-/// (m = flat unknowns), no dim×dim product per unknown. Keeps a copy of the problem and the
-/// workspace of the last evaluation (not thread-safe, like every LmiBarrier).
+/// `newton` and the `ipopt` centring) and SolvePrimalDual. Same value, gradient and Hessian as
+/// SdpLmiBarrier on problem.ToSdp(), assembled from the per-block products of the file comment:
+/// O(m²) per block (m = flat unknowns), no dim×dim product per unknown. Keeps a copy of the
+/// problem and the workspace of the last evaluation (not thread-safe, like every LmiBarrier).
+///
+/// Threads (set_threads): the per-block factorisations and products run in parallel over
+/// blocks; the Hessian is accumulated in parallel over its columns, each column by one thread
+/// and in block order, so that the result does not depend on the thread count (bit for bit).
 class StructuredLmiBarrier final : public LmiBarrier {
  public:
   explicit StructuredLmiBarrier(StructuredLmiProblem problem);
@@ -124,22 +132,24 @@ class StructuredLmiBarrier final : public LmiBarrier {
   /// H_ik = Σ_j tr(S_j L_ij S_j L_kj) for symmetric S_j (dim_j × dim_j), full symmetric m × m,
   /// assembled like the barrier Hessian (which is the case S_j = F_j(x)⁻¹). False if the sizes
   /// do not match or some S_j is not finite.
-  bool ScaledHessian(const std::vector<Eigen::MatrixXd>& S, Eigen::MatrixXd* hessian);
+  bool ScaledHessian(const std::vector<Eigen::MatrixXd>& S, Eigen::MatrixXd* hessian) override;
 
  private:
+  struct Products {  // per block: S·P_t and S·R_t for every term
+    std::vector<Eigen::MatrixXd> SP, SR;
+  };
   // S·R_t and S·P_t for every term of the block.
   void ScaledProducts(const StructuredBlock& block, const Eigen::MatrixXd& S,
-                      std::vector<Eigen::MatrixXd>* SP, std::vector<Eigen::MatrixXd>* SR) const;
-  // Adds the block's Hessian contribution (from ScaledProducts) to accumulator_ (A of H = A + Aᵀ).
-  void AccumulateHessian(const StructuredBlock& block, const std::vector<Eigen::MatrixXd>& SP,
-                         const std::vector<Eigen::MatrixXd>& SR);
+                      Products* products) const;
+  // The Hessian from products_ (every block): H = A + Aᵀ, A accumulated column-parallel.
+  void AssembleHessian(Eigen::MatrixXd* hessian);
 
   StructuredLmiProblem problem_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // Cholesky of F_j + sI, last Evaluate
   mutable std::vector<Eigen::MatrixXd> inverses_;     // S_j, formed on demand
   mutable std::vector<char> inverse_ready_;
-  Eigen::MatrixXd accumulator_;                   // Hessian workspace (m × m)
-  Eigen::MatrixXd m1t_, m2_, n1t_, n2_, kernel_;  // per term-pair workspace
+  std::vector<Products> products_;  // per block, of the last Evaluate/ScaledHessian
+  Eigen::MatrixXd accumulator_;     // Hessian workspace (m × m)
 };
 
 }  // namespace gyrosyn::solvers

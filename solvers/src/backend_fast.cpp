@@ -1,0 +1,137 @@
+// Backends "fast" and "fast-barrier".
+//
+// "fast": the primal-dual Nesterov–Todd predictor-corrector of primal_dual.h on the Newton
+// (Schur-complement) matrix of the barrier — StructuredLmiBarrier::ScaledHessian for a
+// structured problem, SdpLmiBarrier::ScaledHessian[Sparse] for SDPA data (dense Cholesky, or
+// CHOLMOD when the Hessian structure is sparse). The primal-dual method cannot certify
+// infeasibility or unboundedness: when it does not converge, the barrier method with the Newton
+// centring takes over, warm-started from its best strictly feasible iterate; details["fallback"]
+// says why.
+// "fast-barrier": that barrier method alone.
+//
+// Backend option: "linear_solver" = "auto" | "dense" | "sparse" (NewtonLinearSolver), for the
+// primal-dual Newton matrix and the barrier's Newton systems alike.
+#include <chrono>
+
+#include "backends.h"
+#include "gyrosyn/solvers/primal_dual.h"
+#include "gyrosyn/solvers/structured_lmi.h"
+#include "sdp_presolve.h"
+
+namespace gyrosyn::solvers::internal {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+SdpResult SolveBarrierOnly(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
+                           const BarrierSettings& settings) {
+  std::unique_ptr<CenteringSolver> centering = MakeNewtonCentering(settings.linear_solver);
+  return SolveBarrier(barrier, c, *centering, options, settings);
+}
+
+SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
+                    const BarrierSettings& settings) {
+  const Clock::time_point start = Clock::now();
+  PrimalDualSettings pd_settings;
+  pd_settings.linear_solver = settings.linear_solver;
+  SdpResult pd = SolvePrimalDual(barrier, c, options, pd_settings);
+  if (pd.status == SdpStatus::kOptimal || pd.status == SdpStatus::kCancelled ||
+      pd.status == SdpStatus::kInvalidProblem || pd.status == SdpStatus::kTimeLimit ||
+      pd.iterations >= options.max_iterations) {
+    return pd;  // nothing left to fall back with (or no reason to)
+  }
+  // Fallback: the barrier method, from the best strictly feasible primal-dual iterate (if any;
+  // SolveBarrier runs phase I from a start that is not strictly feasible).
+  SdpOptions fallback = options;
+  fallback.max_iterations = options.max_iterations - pd.iterations;  // one budget for both
+  const Eigen::VectorXd pd_x = pd.x;
+  BarrierSettings barrier_settings = settings;
+  if (pd_x.size() == barrier.num_vars()) {
+    fallback.warm_start = &pd_x;
+    // The iterate is near the central path: nearly the barrier centre for t = ν/⟨X,Y⟩.
+    if (pd.duality_gap > 0.0)
+      barrier_settings.initial_t = barrier.barrier_parameter() / pd.duality_gap;
+  }
+  if (options.time_limit > 0.0) {
+    const double used = std::chrono::duration<double>(Clock::now() - start).count();
+    fallback.time_limit = std::max(options.time_limit - used, 1e-3);
+  }
+  SdpResult result = SolveBarrierOnly(barrier, c, fallback, barrier_settings);
+  if (fallback.warm_start != nullptr && result.status != SdpStatus::kOptimal &&
+      result.status != SdpStatus::kCancelled && result.status != SdpStatus::kInfeasible &&
+      result.status != SdpStatus::kUnbounded) {
+    // The warm start did not lead to an optimum (e.g. a primal-dual iterate too close to the
+    // boundary for the barrier's Newton systems): the barrier method from its own start.
+    SdpOptions cold = fallback;
+    cold.warm_start = options.warm_start;
+    cold.max_iterations = fallback.max_iterations - result.iterations;
+    if (cold.max_iterations > 0) {
+      SdpResult again = SolveBarrierOnly(barrier, c, cold, settings);
+      again.iterations += result.iterations;
+      if (again.status == SdpStatus::kOptimal || !IsSolved(result.status)) result = again;
+    }
+  }
+  result.iterations += pd.iterations;
+  result.details["method"] = "primal-dual, then barrier";
+  result.details["fallback"] = pd.message + "; barrier method used instead";
+  result.details["primal_dual_iterations"] = std::to_string(pd.iterations);
+  result.details["primal_dual_status"] = ToString(pd.status);
+  if (pd.details.count("linear_solver")) {
+    result.details["primal_dual_linear_solver"] = pd.details.at("linear_solver");
+  }
+  return result;
+}
+
+// Shared by both backends: `primal_dual` selects fast.
+class NativeSdpSolver final : public SdpSolver {
+ public:
+  explicit NativeSdpSolver(bool primal_dual) : primal_dual_(primal_dual) {}
+  std::string name() const override { return primal_dual_ ? "fast" : "fast-barrier"; }
+  bool available(std::string* /*why*/) const override { return true; }
+  bool SolvesNatively(SdpProblemForm /*form*/) const override { return true; }
+
+ protected:
+  SdpResult DoSolve(const SdpProblem& problem, const SdpOptions& options) const override {
+    BarrierSettings settings;
+    std::string error;
+    if (!NewtonLinearSolverOption(options, &settings.linear_solver, &error)) {
+      return InvalidInput(error);
+    }
+    settings.phase1_objective_weight = kSdpPhase1ObjectiveWeight;
+    return SolvePresolved(problem, options, [&](const SdpProblem& p, const SdpOptions& o) {
+      SdpLmiBarrier barrier(p);
+      barrier.set_threads(o.threads);
+      return Run(barrier, p.c, o, settings);
+    });
+  }
+
+  SdpResult DoSolveStructured(const StructuredLmiProblem& problem,
+                              const SdpOptions& options) const override {
+    BarrierSettings settings;  // the structured LMIs need no phase-I objective weight
+    std::string error;
+    if (!NewtonLinearSolverOption(options, &settings.linear_solver, &error)) {
+      return InvalidInput(error);
+    }
+    StructuredLmiBarrier barrier(problem);
+    barrier.set_threads(options.threads);
+    return Run(barrier, problem.c(), options, settings);
+  }
+
+ private:
+  SdpResult Run(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
+                const BarrierSettings& settings) const {
+    return primal_dual_ ? SolveFast(barrier, c, options, settings)
+                        : SolveBarrierOnly(barrier, c, options, settings);
+  }
+
+  bool primal_dual_;
+};
+
+}  // namespace
+
+std::unique_ptr<SdpSolver> MakeFastSdpSolver() { return std::make_unique<NativeSdpSolver>(true); }
+std::unique_ptr<SdpSolver> MakeFastBarrierSdpSolver() {
+  return std::make_unique<NativeSdpSolver>(false);
+}
+
+}  // namespace gyrosyn::solvers::internal

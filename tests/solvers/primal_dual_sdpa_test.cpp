@@ -1,0 +1,172 @@
+// The primal-dual method on SDPA data (backend "fast": SdpLmiBarrier::ScaledHessian[Sparse]),
+// checked by certificates computed here from the problem data: λ_min(F(x)) ≥ 0 (primal
+// feasibility in the SDPA sense), Z ⪰ 0 and tr(F_i Z) = c_i (dual feasibility), and a relative
+// duality gap cᵀx − tr(F0 Z) below the tolerance; the objective against SDPLIB's (or CSDP's)
+// optimum. Also: the structured and SDPA forms of the same problem give the same optimum for
+// every native backend, and the CHOLMOD path of the Newton matrix agrees with the dense one.
+#include <cmath>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "gyrosyn/solvers/primal_dual.h"
+#include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/sdpa_format.h"
+#include "gyrosyn/solvers/solver_registry.h"
+#include "gyrosyn/solvers/structured_lmi.h"
+#include "solvers/sparse_problems.h"
+#include "solvers/structured_problems.h"
+
+namespace gyrosyn::solvers {
+namespace {
+
+double MinEig(const Eigen::MatrixXd& a) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(a, Eigen::EigenvaluesOnly).eigenvalues()(0);
+}
+
+struct Certificate {
+  double primal_min_eig = 0.0;  // min_j λ_min(F_j(x)), relative to 1 + ‖F0‖
+  double dual_min_eig = 0.0;    // min_j λ_min(Z_j), relative to 1 + ‖c‖
+  double dual_residual = 0.0;   // ‖tr(F_i Z) − c_i‖ / (1 + ‖c‖)
+  double relative_gap = 0.0;    // |cᵀx − tr(F0 Z)| / (1 + |cᵀx| + |tr(F0 Z)|)
+};
+
+Certificate Check(const SdpProblem& p, const SdpResult& r) {
+  Certificate out;
+  double f0 = 0.0, dual = 0.0;
+  out.primal_min_eig = out.dual_min_eig = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd traces = Eigen::VectorXd::Zero(p.num_vars());
+  for (int j = 0; j < p.num_blocks(); ++j) {
+    const SdpBlock& b = p.blocks[j];
+    f0 += b.F0.squaredNorm();
+    out.primal_min_eig = std::min(out.primal_min_eig, MinEig(p.BlockValue(j, r.x)));
+    out.dual_min_eig = std::min(out.dual_min_eig, MinEig(r.Z[j]));
+    dual += Eigen::MatrixXd(b.F0).cwiseProduct(r.Z[j]).sum();
+    for (size_t k = 0; k < b.vars.size(); ++k) {
+      traces(b.vars[k]) += Eigen::MatrixXd(b.F[k]).cwiseProduct(r.Z[j]).sum();
+    }
+  }
+  out.primal_min_eig /= 1.0 + std::sqrt(f0);
+  out.dual_min_eig /= 1.0 + p.c.norm();
+  out.dual_residual = (traces - p.c).norm() / (1.0 + p.c.norm());
+  const double primal = p.c.dot(r.x);
+  out.relative_gap = std::abs(primal - dual) / (1.0 + std::abs(primal) + std::abs(dual));
+  return out;
+}
+
+void ExpectCertified(const SdpProblem& p, const SdpResult& r) {
+  ASSERT_EQ(r.x.size(), p.num_vars());
+  ASSERT_EQ(static_cast<int>(r.Z.size()), p.num_blocks());
+  const Certificate c = Check(p, r);
+  EXPECT_GE(c.primal_min_eig, -1e-9);
+  EXPECT_GE(c.dual_min_eig, -1e-9);
+  EXPECT_LE(c.dual_residual, 1e-5);
+  EXPECT_LE(c.relative_gap, 1e-6);
+}
+
+// SDPLIB problems with their optima (tests/data/sdplib/README_SDPLIB.md). On the first group
+// the primal-dual method converges by itself (its own certificate); on the second (control*,
+// truss4: the Schur matrix becomes singular to working precision near the optimum and the method
+// stalls at a relative gap near 1e-7) its barrier fallback finishes from the best iterate.
+TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
+  const std::vector<std::tuple<std::string, double, bool>> cases = {
+      {"control1", 17.78463, true},  {"truss1", -9.0, true},        {"theta1", 23.0, true},
+      {"qap5", -436.0, true},        {"mcp100", 226.1574, true},    {"control2", 8.300000, false},
+      {"control3", 13.63327, false}, {"control4", 19.79423, false}, {"truss4", -9.009996, false}};
+  for (const auto& [name, optimum, alone] : cases) {
+    SCOPED_TRACE(name);
+    const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s");
+    const SdpResult r = MakeSdpSolver("fast")->Solve(p);
+    ASSERT_EQ(r.status, SdpStatus::kOptimal) << r.BriefReport();
+    if (alone) {
+      EXPECT_EQ(r.details.count("fallback"), 0u) << r.details.at("fallback");
+      EXPECT_EQ(r.details.at("method"), "primal-dual");
+      EXPECT_LT(r.iterations, 30);
+    } else {
+      EXPECT_LE(std::stoi(r.details.at("primal_dual_iterations")), r.iterations);
+      EXPECT_EQ(r.details.at("method"), "primal-dual, then barrier");
+    }
+    EXPECT_LE(std::abs(r.objective - optimum), 1e-5 * std::max(1.0, std::abs(optimum)))
+        << r.BriefReport();
+    ExpectCertified(p, r);
+  }
+}
+
+// hinf problems are ill-conditioned (SDPLIB gives 3–6 digits); the primal-dual method or its
+// barrier fallback must end with a solution near the optimum, never a false verdict.
+TEST(PrimalDualSdpaTest, IllConditionedHinfProblemsEndNearTheOptimum) {
+  for (const auto& [name, optimum] : std::vector<std::pair<std::string, double>>{
+           {"hinf1", 2.0326}, {"hinf2", 10.967}, {"hinf4", 274.764}}) {
+    SCOPED_TRACE(name);
+    const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s");
+    const SdpResult r = MakeSdpSolver("fast")->Solve(p);
+    ASSERT_TRUE(IsSolved(r.status)) << r.BriefReport();
+    EXPECT_LE(std::abs(r.objective - optimum), 1e-4 * optimum) << r.BriefReport();
+    for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GE(MinEig(p.BlockValue(j, r.x)), -1e-9);
+  }
+}
+
+// A block-sparse SDP (m = 301) takes the CHOLMOD path of the Newton matrix (auto rule) and
+// reaches the dense path's optimum.
+TEST(PrimalDualSdpaTest, SparseNewtonMatrixAgreesWithDense) {
+  const SdpProblem p = testing::BlockSparseProblem(100, 3, 4, true, 11);
+  SdpOptions dense, sparse;
+  dense.backend_options["linear_solver"] = "dense";
+  const SdpResult d = MakeSdpSolver("fast")->Solve(p, dense);
+  const SdpResult s = MakeSdpSolver("fast")->Solve(p, sparse);
+  ASSERT_EQ(d.status, SdpStatus::kOptimal) << d.BriefReport();
+  ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.BriefReport();
+  EXPECT_EQ(d.details.at("linear_solver"), "dense");
+  EXPECT_NE(s.details.at("linear_solver").find("sparse (CHOLMOD"), std::string::npos)
+      << s.details.at("linear_solver");
+  EXPECT_LE(std::abs(d.objective - s.objective), 1e-7 * (1.0 + std::abs(d.objective)));
+  ExpectCertified(p, s);
+}
+
+// The structured form (native) and its SDPA form (generic barrier, primal-dual) of one problem:
+// every native backend reaches the same optimum on both, with a certificate.
+TEST(PrimalDualSdpaTest, StructuredAndSdpaFormsAgree) {
+  const StructuredLmiProblem problem = testing::GeneratedStructuredProblem(4, 2, 6);
+  const SdpProblem sdp = problem.ToSdp("generated");
+  for (const SdpSolverInfo& info : SdpSolverRegistry()) {
+    SCOPED_TRACE(info.name);
+    const auto solver = MakeSdpSolver(info.name);
+    std::string why;
+    if (!solver->available(&why)) continue;
+    EXPECT_TRUE(solver->Supports(SdpProblemForm::kStructured));
+    const SdpResult structured = solver->Solve(problem);
+    const SdpResult generic = solver->Solve(sdp);
+    ASSERT_TRUE(IsSolved(structured.status)) << structured.BriefReport();
+    ASSERT_TRUE(IsSolved(generic.status)) << generic.BriefReport();
+    EXPECT_LE(std::abs(structured.objective - generic.objective),
+              1e-6 * (1.0 + std::abs(generic.objective)));
+    if (!info.external) {
+      EXPECT_TRUE(solver->SolvesNatively(SdpProblemForm::kStructured));
+      EXPECT_EQ(structured.status, SdpStatus::kOptimal) << structured.BriefReport();
+      ExpectCertified(sdp, structured);
+    }
+  }
+}
+
+// The statuses say which limit stopped a solve.
+TEST(PrimalDualSdpaTest, LimitsAreReportedAsSuch) {
+  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control3.dat-s");
+  for (const std::string name : {"fast", "newton", "ipopt", "fast-barrier"}) {
+    SCOPED_TRACE(name);
+    SdpOptions few;
+    few.max_iterations = 3;
+    const SdpResult r = MakeSdpSolver(name)->Solve(p, few);
+    EXPECT_EQ(r.status, SdpStatus::kIterationLimit) << r.BriefReport();
+    EXPECT_EQ(ToStatusClass(r.status), "error");
+    SdpOptions short_time;
+    short_time.time_limit = 1e-4;
+    const SdpResult t = MakeSdpSolver(name)->Solve(p, short_time);
+    EXPECT_EQ(t.status, SdpStatus::kTimeLimit) << t.BriefReport();
+  }
+}
+
+}  // namespace
+}  // namespace gyrosyn::solvers
