@@ -27,7 +27,7 @@
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
-#include "gyrosyn/synthesis/output.h"
+#include "gyrosyn/formats/output.h"
 
 namespace {
 

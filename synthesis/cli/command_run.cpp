@@ -24,9 +24,10 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "gyrosyn/formats/json_input.h"
+#include "gyrosyn/formats/output.h"
+#include "gyrosyn/jobs/job.h"
 #include "gyrosyn/model/rotor.h"
-#include "gyrosyn/synthesis/job.h"
-#include "gyrosyn/synthesis/output.h"
 
 namespace gyrosyn::cli {
 namespace {
@@ -81,10 +82,8 @@ int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path
 }
 
 json ReadJson(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return json();
   try {
-    return json::parse(in);
+    return synthesis::ReadJsonInputFile(path.string(), "step output");
   } catch (const std::exception&) {
     return json();
   }
@@ -172,20 +171,28 @@ class RunCommand : public Command {
     };
     step("model", {"model", "--rotor", rotor, "--json", "--campbell", dir + "/campbell.csv"},
          dir + "/model.json");
-    step("reduce", {"reduce", "--rotor", rotor, "--method", model::ToString(job.method),
-                    "--modes-per-plane", std::to_string(job.modes_per_plane), "--bode-speed",
-                    Fmt("%g", kBodeSpeed), "--compare-conventional", "--out", dir});
+    step("reduce",
+         {"reduce", "--rotor", rotor, "--method", model::ToString(job.design.reduction.method),
+          "--modes-per-plane", std::to_string(job.design.reduction.modes_per_plane), "--bode-speed",
+          Fmt("%g", kBodeSpeed), "--compare-conventional", "--out", dir});
     std::vector<std::string> synth = {"synth", "--rotor", rotor, "--out", dir};
     if (!job_.empty()) synth.insert(synth.begin() + 1, {"--job", job_});
     if (grid_ != 0) synth.insert(synth.end(), {"--grid", std::to_string(grid_)});
     if (!solver_.empty()) synth.insert(synth.end(), {"--solver", solver_});
     step("synth", synth);
-    std::vector<std::string> sim = {"simulate",     "--gains", dir + "/gains.json",
-                                    "--rotor",      rotor,     "--controller",
-                                    job.controller, "--accel", Fmt("%.17g", job.acceleration),
-                                    "--out",        dir};
-    if (job.current_limit > 0) {
-      sim.insert(sim.end(), {"--current-limit", Fmt("%.17g", job.current_limit)});
+    std::vector<std::string> sim = {"simulate",
+                                    "--gains",
+                                    dir + "/gains.json",
+                                    "--rotor",
+                                    rotor,
+                                    "--controller",
+                                    synthesis::ToString(job.simulation.controller),
+                                    "--accel",
+                                    Fmt("%.17g", job.simulation.acceleration),
+                                    "--out",
+                                    dir};
+    if (job.simulation.current_limit > 0) {
+      sim.insert(sim.end(), {"--current-limit", Fmt("%.17g", job.simulation.current_limit)});
     }
     step("simulate", sim);
   }

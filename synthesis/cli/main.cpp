@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "command.h"
+#include "gyrosyn/model/blas_threads.h"
 
 namespace gyrosyn::cli {
 
@@ -22,6 +23,7 @@ bool RegisterCommand(CommandInfo info) {
 
 int main(int argc, char** argv) {
   using namespace gyrosyn::cli;
+  gyrosyn::model::UseSingleThreadedBlas();
   CLI::App app{
       "gyrosyn — gain-scheduled LQ synthesis for flexible rotors on active magnetic bearings.\n"
       "Without --rotor, every command uses the compiled-in MBC500 stand-in."};

@@ -2,6 +2,7 @@
 // keys, shape validation of corrupt files, the four output files, and gains.h compiling with the
 // system C compiler (cc -std=c99 -Wall -Werror) and agreeing with the C++ interpolation.
 #include "gyrosyn/synthesis/gain_table.h"
+#include "gyrosyn/formats/gain_files.h"
 
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +15,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "gyrosyn/synthesis/output.h"
+#include "gyrosyn/formats/output.h"
 
 namespace gyrosyn::synthesis {
 namespace {

@@ -1,6 +1,7 @@
 // JobService (issue 7) without HTTP: results equal RunSynthesisJob's, persistence and restart
 // semantics, the bounded queue, cancellation, and the rotor/id/artefact rules of job_service.h.
-#include "gyrosyn/synthesis/job_service.h"
+#include "gyrosyn/service/job_service.h"
+#include "gyrosyn/formats/gain_files.h"
 
 #include <unistd.h>
 
@@ -17,10 +18,10 @@
 
 #include "cli_test_util.h"
 
+#include "gyrosyn/formats/output.h"
+#include "gyrosyn/jobs/synthesis_job.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/synthesis/gain_table.h"
-#include "gyrosyn/synthesis/output.h"
-#include "gyrosyn/synthesis/pipeline.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -51,7 +52,7 @@ JobServiceOptions Options(const std::string& dir, int workers) {
 /// γ of the same job run directly (the serial reference).
 double DirectGamma(const json& job) {
   const SynthesisJobOutcome out = RunSynthesisJob(ParseJobJson(job, "reference"));
-  EXPECT_TRUE(out.ok) << out.message;
+  EXPECT_TRUE(out.ok()) << out.status.message();
   return out.table.gamma;
 }
 
@@ -227,7 +228,7 @@ TEST(JobServiceTest, NamedInlineAndFileRotorsGiveTheSameResult) {
   JobSpec reference = ParseJobJson(SmallJob(), "reference");
   reference.rotor = rotors.path() + "/heavy.toml";
   const SynthesisJobOutcome direct = RunSynthesisJob(reference);
-  ASSERT_TRUE(direct.ok) << direct.message;
+  ASSERT_TRUE(direct.ok()) << direct.status.message();
   const double light = DirectGamma(SmallJob());
   EXPECT_NE(direct.table.gamma, light);
   std::vector<std::string> sources;

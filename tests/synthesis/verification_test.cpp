@@ -2,6 +2,7 @@
 // stability of the reduced closed loop at every dense speed, loud spillover reporting, the LMI
 // scan, and --certify refinement.
 #include "gyrosyn/synthesis/verification.h"
+#include "gyrosyn/formats/verification_files.h"
 
 #include <algorithm>
 #include <cmath>
@@ -47,7 +48,7 @@ const GainTable& SmallTable() {
     const SynthesisOptions opts = SmallOptions();
     const SynthesisResult result = SynthesiseGainScheduled(plant, opts);
     GainTable t;
-    if (!result.ok) return t;
+    if (!result.ok()) return t;
     const ObserverSchedule obs = DesignObserverSchedule(plant, opts.weights, result.speeds);
     const ConventionalLq lq = DesignConventionalLq(plant, opts.weights);
     t.speeds = result.speeds;
@@ -90,7 +91,7 @@ TEST(VerificationTest, ClosedLoopObeysTheSeparationPrinciple) {
   const double p = 700.0;
   const LqrDesign lqr = DesignLqr(plant, Weights{}, p);
   const ObserverDesign obs = DesignObserver(plant, Weights{}, p);
-  ASSERT_TRUE(lqr.ok && obs.ok);
+  ASSERT_TRUE(lqr.ok() && obs.ok());
   const Eigen::MatrixXd acl = ObserverClosedLoop(plant, p, plant, p, lqr.K, obs.L);
   ASSERT_EQ(acl.rows(), 2 * plant.states());
   const int n = plant.states();
@@ -137,7 +138,7 @@ TEST(VerificationTest, LmisHoldAtTheSynthesisGridPoints) {
   SynthesisOptions opts = SmallOptions();
   opts.lyapunov = LyapunovStructure::kConstant;
   const SynthesisResult constant = SynthesiseGainScheduled(table.plant, opts);
-  ASSERT_TRUE(constant.ok) << constant.message;
+  ASSERT_TRUE(constant.ok()) << constant.status.message();
   const LmiScan dense = ScanLmis(table.plant, opts, constant.solution,
                                  DenseVerificationSpeeds(table.plant.pmax, 3), {});
   EXPECT_TRUE(dense.ok()) << "min eig " << dense.min_eig;
@@ -172,7 +173,7 @@ TEST(VerificationTest, InstabilityOfTheFullModelIsReportedLoudly) {
   EXPECT_THAT(rep.Report(), HasSubstr("WARNING: SPILLOVER"));
   EXPECT_THAT(rep.Report(), HasSubstr("verdict: FAILED"));
   EXPECT_FALSE(rep.Summary().full_stable);
-  EXPECT_FALSE(rep.ToJson()["full_stable"].get<bool>());
+  EXPECT_FALSE(VerificationToJson(rep)["full_stable"].get<bool>());
   // Without a full model, (3) is skipped and says so.
   const VerificationReport reduced_only = VerifyGainTable(SmallTable(), nullptr);
   EXPECT_FALSE(reduced_only.full_checked);
@@ -183,7 +184,7 @@ TEST(VerificationTest, CertifyEndsCertifiedOrAtTheLimitAndSaysWhich) {
   const model::LpvPlant& plant = Reduced();
   const SynthesisOptions opts = SmallOptions();
   const CertifiedSynthesis cert = SynthesiseCertified(plant, opts, 2);
-  ASSERT_TRUE(cert.result.ok) << cert.message;
+  ASSERT_TRUE(cert.result.ok()) << cert.message;
   EXPECT_LE(cert.rounds, 2);
   const LmiScan scan = ScanLmis(plant, cert.options, cert.result.solution,
                                 DenseVerificationSpeeds(plant.pmax, opts.grid_points), {});
@@ -220,7 +221,7 @@ TEST(VerificationTest, VerdictSeparatesInstabilityFromLmiViolationsBetweenGridPo
   EXPECT_EQ(rep.verdict(), "not_certified");
   EXPECT_THAT(rep.Report(), HasSubstr("NOT CERTIFIED"));
   EXPECT_THAT(rep.Report(), HasSubstr("--certify"));
-  EXPECT_EQ(rep.ToJson()["verdict"], "not_certified");
+  EXPECT_EQ(VerificationToJson(rep)["verdict"], "not_certified");
   rep.full_stable = false;
   EXPECT_EQ(rep.verdict(), "failed");
   rep.full_stable = true;
