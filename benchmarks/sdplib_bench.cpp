@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
+#include "gyrosyn/formats/output.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
-#include "gyrosyn/formats/output.h"
 #include "gyrosyn/solvers/solver_registry.h"
 
 namespace {

@@ -27,8 +27,8 @@
 #include <vector>
 
 #include "../tests/solvers/sparse_problems.h"
-#include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/formats/output.h"
+#include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/solver_registry.h"
 
 namespace {

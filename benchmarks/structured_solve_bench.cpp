@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "../synthesis/src/lmi_structure.h"  // the structured LMIs (internal to synthesis)
+#include "../synthesis/core/src/lmi_structure.h"  // the structured LMIs (internal to synthesis)
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/solvers/sdp_solver.h"

@@ -22,12 +22,12 @@
 #include <string>
 #include <vector>
 
+#include "gyrosyn/formats/output.h"
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
-#include "gyrosyn/formats/output.h"
 
 namespace {
 

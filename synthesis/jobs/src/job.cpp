@@ -15,7 +15,7 @@
 #include <toml++/toml.h>
 
 #include "gyrosyn/formats/json_input.h"
-#include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/number_text.h"
 
 namespace gyrosyn::synthesis {
@@ -62,15 +62,8 @@ std::vector<std::string> MethodNames() {
   return names;
 }
 
-std::vector<std::string> SolverNames() {
-  std::vector<std::string> names = solvers::SdpSolverNames();
-  for (const char* structured : {"fast", "fast-barrier"}) {
-    if (std::find(names.begin(), names.end(), structured) == names.end()) {
-      names.push_back(structured);
-    }
-  }
-  return names;
-}
+// The solver registry (gyrosyn/solvers/solver_registry.h) is the one list of SDP backends.
+std::vector<std::string> SolverNames() { return solvers::SdpSolverNames(); }
 
 // --- a job document: JSON values plus the source line of every key -----------------------------
 

@@ -55,11 +55,10 @@ struct SynthesisOptions {
   LyapunovStructure lyapunov = LyapunovStructure::kAffine;
   GammaMode gamma_mode = GammaMode::kPhysical;
   Weights weights;
-  /// "ipopt" | "newton" | "csdp" | "sdpa" | "dsdp" on the exported SdpProblem, or the structured
-  /// fast path: "fast" (primal-dual NT method on the structured Newton matrix, falling back to
-  /// the structured barrier method if it does not converge) or "fast-barrier" (that barrier
-  /// method alone).
-  std::string solver = "ipopt";  ///< a name of solvers::SdpSolverNames()
+  /// A backend of the solver registry (solvers::SdpSolverNames(): ipopt, newton, fast,
+  /// fast-barrier, csdp, sdpa, dsdp), given the structured LMI problem; the native backends
+  /// solve it in its structured form, the external programs get its SDPA export.
+  std::string solver = "ipopt";
   /// Extra synthesis speeds (rad/s) beyond the uniform grid (used by --certify refinement).
   std::vector<double> extra_speeds;
   /// Run control, not part of the problem: called once per solver iteration (phase, iteration,
