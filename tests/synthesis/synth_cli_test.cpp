@@ -93,7 +93,7 @@ TEST(SynthCliTest, SolverFailureExitsOneAndWritesNothing) {
   const RunResult r = RunGyrosyn("synth" + kSmall + " --solver csdp --out '" + dir.string() + "'",
                                  "env PATH=/nonexistent-gyrosyn-path");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("status error"));
+  EXPECT_THAT(r.output, HasSubstr("status unavailable"));
   EXPECT_THAT(r.output, HasSubstr("no gains files written"));
   EXPECT_FALSE(AnyGainsFile(dir));
   fs::remove_all(dir);
