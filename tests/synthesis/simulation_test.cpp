@@ -70,7 +70,7 @@ TEST(Simulation, FrozenSpeedStartedOnTheSteadyStateStaysOnIt) {
   const cd fh = DefaultUnbalance().magnitude * p * p;
   Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(acl.rows());
   rhs.head(n) = DefaultFullModel().Bd.col(0).cast<cd>() * fh +
-                DefaultFullModel().Bd.col(1).cast<cd>() * (cd(0, -1) * fh);
+                DefaultFullModel().Bd.col(1).cast<cd>() * (cd(0, 1) * fh);
   Eigen::MatrixXcd m = -acl.cast<cd>();
   m.diagonal().array() += cd(0, p);
   const Eigen::VectorXcd z = m.partialPivLu().solve(rhs);
@@ -156,7 +156,7 @@ TEST(Simulation, MatchesAdaptiveRungeKuttaIncludingSpeedDerivativeTerm) {
     Eigen::Map<Eigen::VectorXd> dz(dx.data(), nz);
     dz.noalias() = (a0 + p * a1) * z;
     const double fh = U * (p * p * std::cos(phi) + alpha * std::sin(phi));
-    const double fv = U * (p * p * std::sin(phi) - alpha * std::cos(phi));
+    const double fv = -U * (p * p * std::sin(phi) - alpha * std::cos(phi));
     dz.head(n) += full.Bd.col(0) * fh + full.Bd.col(1) * fv;
   };
   namespace odeint = boost::numeric::odeint;
@@ -185,7 +185,7 @@ TEST(Simulation, MatchesAdaptiveRungeKuttaIncludingSpeedDerivativeTerm) {
       Eigen::Map<const Eigen::VectorXd> z(x.data(), nz);
       Eigen::Map<Eigen::VectorXd> dz(dx.data(), nz);
       dz.noalias() = (a0 + p * a1) * z;
-      dz.head(n) += U * p * p * (full.Bd.col(0) * std::cos(phi) + full.Bd.col(1) * std::sin(phi));
+      dz.head(n) += U * p * p * (full.Bd.col(0) * std::cos(phi) - full.Bd.col(1) * std::sin(phi));
     };
     State xw(nz, 0.0);
     auto st = odeint::make_dense_output(1e-12, 1e-9, odeint::runge_kutta_dopri5<State>());

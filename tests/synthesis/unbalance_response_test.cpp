@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <complex>
+#include <string>
 
 #include <gtest/gtest.h>
 
+#include "gyrosyn/model/modal_analysis.h"
 #include "gyrosyn/model/state_space.h"
 #include "simulation_test_util.h"
 
@@ -54,7 +56,7 @@ TEST(UnbalanceResponse, MatchesClosedLoopTransferFunctions) {
       sys.C.bottomRightCorner(full.inputs(), nz - n) = K;
       sys.D = Eigen::MatrixXd::Zero(sys.C.rows(), 2);
       const cd fh = u.magnitude * p * p * std::polar(1.0, u.phase);
-      const cd fv = cd(0, -1) * fh;
+      const cd fv = cd(0, 1) * fh;
       for (int i = 0; i < full.outputs(); ++i) {
         const cd expected = model::FrequencyResponse(sys, i, 0, p) * fh +
                             model::FrequencyResponse(sys, i, 1, p) * fv;
@@ -125,6 +127,131 @@ TEST(UnbalanceResponse, FlagsUnstableFrozenLoops) {
     best = std::max(best, pt.y_amplitude(0));
   }
   EXPECT_EQ(gs.peak_displacement, best);
+}
+
+// The unbalance turns with the spin (v → h) and so drives the forward whirl. A rotor with clearly
+// split branches on stiff, damped passive supports at the bearing nodes, so the uncontrolled
+// rotor is stable and the zero-gain loop is the bare rotor (plus the decoupled observer): the
+// response must peak at the forward critical speed of model::ComputeCriticalSpeeds, well away
+// from the backward crossing. The same loop driven by the mirrored force (turning h → v) must
+// peak at the backward crossing instead, so the check tells the two directions apart.
+TEST(UnbalanceResponse, PeaksAtTheForwardCriticalSpeedNotTheBackwardOne) {
+  // An overhung disk (Jp = 2 Jd) on a shaft between two stiff, damped supports (also the AMB
+  // nodes): its first mode couples translation and tilt, so the gyroscopic moment splits it
+  // into a rising forward and a falling backward branch.
+  const std::string text = R"(name = "overhung"
+[material]
+youngs_modulus = 2.06e11
+density = 7850.0
+[shaft]
+diameter = 0.010
+[[element]]
+length = 0.05
+radius = 0.01
+[[element]]
+length = 0.20
+radius = 0.01
+[[element]]
+length = 0.10
+radius = 0.01
+[[element]]
+length = 0.02
+radius = 0.06
+[bearings]
+elements = [1, 3]
+force_constant = 2.0e-6
+bias_current = 1.0
+nominal_gap = 0.4e-3
+[damping]
+modal_ratio = 0.01
+[speed]
+max = 1571.0
+acceleration = 26.1
+[unbalance]
+element = 4
+magnitude = 2.0e-6
+phase = 0.0
+[[support]]
+node = 1
+k_h = 2.0e6
+k_v = 2.0e6
+c_h = 60.0
+c_v = 60.0
+[[support]]
+node = 3
+k_h = 2.0e6
+k_v = 2.0e6
+c_h = 60.0
+c_v = 60.0
+)";
+  const model::RotorModel rotor = model::AssembleRotor(model::ParseRotorSpec(text, "split.toml"));
+  const model::LpvPlant full = model::FullModel(rotor);
+  const model::LpvPlant plant = model::ReduceRotor(rotor, model::ReductionMethod::kModal, 3);
+  const ObserverController c =
+      GainScheduledController(ZeroGainTable(LqDesignTable(plant, {0.0, 800.0, 1571.0})));
+  const Unbalance u = RotorUnbalance(rotor);
+  // Up to 600 rad/s: the overhung mode's forward (≈ 359 rad/s) and backward (≈ 253 rad/s)
+  // crossings; the support-dominated mode near 814 rad/s hardly splits and is left out.
+  const std::vector<double> grid = UniformSpeeds(20.0, 600.0, 300);
+  const UnbalanceResponse r = FrozenUnbalanceResponse(full, u, c, grid);
+  ASSERT_TRUE(r.all_stable);
+
+  // Forward (and planar) critical speeds of the rotor: ω_forward(p) = p.
+  model::CriticalSpeedOptions co;
+  co.max_speed = grid.back();
+  const std::vector<model::CriticalSpeed> forward = model::ComputeCriticalSpeeds(rotor, co);
+  ASSERT_FALSE(forward.empty());
+  // Backward crossings: Im λ(p) − p changes sign on a backward-whirling mode.
+  std::vector<double> backward;
+  double prev_gap = 0.0;
+  for (int k = 0; k < static_cast<int>(grid.size()); k += 3) {
+    const double p = grid[k];
+    model::ModesAtSpeedOptions o;
+    o.count = 8;
+    o.shapes = false;
+    double gap = 1e300;  // backward mode nearest to ω = p
+    for (const model::RotorMode& m : model::ModesAtSpeed(rotor, p, o)) {
+      if (m.whirl != model::Whirl::kBackward) continue;
+      if (std::abs(m.damped_frequency - p) < std::abs(gap)) gap = m.damped_frequency - p;
+    }
+    if (k > 0 && gap < 1e299 && prev_gap < 1e299 && (gap < 0) != (prev_gap < 0) &&
+        std::abs(gap) < 100.0) {
+      backward.push_back(p);
+    }
+    prev_gap = gap;
+  }
+  ASSERT_FALSE(backward.empty()) << "the test rotor must have a backward crossing";
+
+  double nearest_forward = 1e300;
+  for (const auto& cs : forward) {
+    if (std::abs(cs.speed - r.peak_speed) < std::abs(nearest_forward - r.peak_speed))
+      nearest_forward = cs.speed;
+  }
+  const double dp = grid[1] - grid[0];
+  EXPECT_NEAR(r.peak_speed, nearest_forward, 2.0 * dp);
+  for (double b : backward) EXPECT_GT(std::abs(b - r.peak_speed), 0.1 * b);
+
+  // Mirrored force (turning h → v): F_v = −j F_h.
+  double mirrored_peak = 0.0, mirrored_speed = 0.0;
+  const int n = full.states();
+  for (double p : grid) {
+    const Eigen::MatrixXd acl = LoopMatrix(full, c, p);
+    const cd fh = u.magnitude * p * p * std::polar(1.0, u.phase);
+    Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(acl.rows());
+    rhs.head(n) = full.Bd.col(0).cast<cd>() * fh + full.Bd.col(1).cast<cd>() * (cd(0, -1) * fh);
+    Eigen::MatrixXcd m = -acl.cast<cd>();
+    m.diagonal().array() += cd(0, p);
+    const double a = std::abs((full.C.cast<cd>() * m.partialPivLu().solve(rhs).head(n))(0));
+    if (a > mirrored_peak) {
+      mirrored_peak = a;
+      mirrored_speed = p;
+    }
+  }
+  double nearest_backward = backward.front();
+  for (double b : backward)
+    if (std::abs(b - mirrored_speed) < std::abs(nearest_backward - mirrored_speed))
+      nearest_backward = b;
+  EXPECT_NEAR(mirrored_speed, nearest_backward, 0.03 * nearest_backward);
 }
 
 TEST(UnbalanceResponse, RejectsMismatchedController) {

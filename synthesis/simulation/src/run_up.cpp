@@ -103,8 +103,10 @@ LoopPieces BuildLoop(const model::LpvPlant& full, const ObserverController& c, d
 }
 
 // Exact discretisation over a sub-step h of the loop driven by the unbalance oscillator
-// w' = p̄ [[0, −1], [1, 0]] w (Van Loan): returns Φ and Γ_g with z(h) = Φ z + Γ_g g, g being the
-// force amplitudes U·[[p², α], [−α, p²]] w at the step start (they commute with the rotation).
+// w' = p̄ [[0, 1], [−1, 0]] w, w = [cos φ; −sin φ] (the force turns with the spin, v → h;
+// Van Loan): returns Φ and Γ_g with z(h) = Φ z + Γ_g g, g being the force
+// U·[[p², −α], [α, p²]] w = [f_h; f_v] at the step start (that matrix commutes with the rotation,
+// so the force itself follows the oscillator).
 // With `open` the feedback is cut and the currents enter as a held input: z(h) = Φ z + Γ_u u +
 // Γ_g g.
 struct Discretisation {
@@ -127,8 +129,8 @@ Discretisation Discretise(const LoopPieces& loop, const Eigen::MatrixXd& bd, dou
     big.block(0, n, nz, nr).noalias() += loop.b_u * loop.k;
   }
   big.block(0, nz + extra_u, n, 2) = bd;
-  big(m - 2, m - 1) = -p_bar;
-  big(m - 1, m - 2) = p_bar;
+  big(m - 2, m - 1) = p_bar;
+  big(m - 1, m - 2) = -p_bar;
   const Eigen::MatrixXd e = BalancedExp(big * h);
   Discretisation d;
   d.phi = e.topLeftCorner(nz, nz);
@@ -457,7 +459,7 @@ RunUpResult SimulateRunUp(const model::LpvPlant& full, const Unbalance& unbalanc
       const double phi = spin(t_start);
       const double c = std::cos(phi), sn = std::sin(phi);
       g(0) = U * (p_mid * p_mid * c + alpha * sn);
-      g(1) = U * (p_mid * p_mid * sn - alpha * c);
+      g(1) = -U * (p_mid * p_mid * sn - alpha * c);
 
       bool saturated = false;
       if (limit > 0.0) {

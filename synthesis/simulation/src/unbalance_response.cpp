@@ -29,9 +29,10 @@ UnbalanceResponsePoint FrozenUnbalanceResponseAt(const model::LpvPlant& full,
   pt.max_real = model::MaxRealPart(acl);
   pt.stable = pt.max_real < 0.0;
 
-  // Forward-whirl force phasors at s = jp: F_h = U p² e^{jφ0}, F_v = −j F_h.
+  // Force phasors at s = jp, turning with the spin (v → h, forward whirl): F_h = U p² e^{jφ0},
+  // F_v = j F_h, i.e. f_v = Re{j U p² e^{j(pt + φ0)}} = −U p² sin(pt + φ0).
   const cd fh = unbalance.magnitude * p * p * std::polar(1.0, unbalance.phase);
-  const cd fv = cd(0.0, -1.0) * fh;
+  const cd fv = cd(0.0, 1.0) * fh;
   Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(nz);
   rhs.head(n) = full.Bd.col(0).cast<cd>() * fh + full.Bd.col(1).cast<cd>() * fv;
   Eigen::MatrixXcd m = -acl.cast<cd>();

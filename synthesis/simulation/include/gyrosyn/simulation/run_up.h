@@ -1,13 +1,15 @@
-// Run-up simulation of the FULL rotor model under an observer-based controller (SPEC §2.6, §6).
+// Run-up simulation of the FULL rotor model under an observer-based controller
+// (docs/synthesis.md#run-up-simulation-and-unbalance-response).
 //
-// Plant (full model, SPEC §2.5) and controller (designed on a reduced plant A_r, B_r, C_r):
+// Plant (full model, docs/model.md) and controller (designed on a reduced plant A_r, B_r, C_r):
 //   ẋ  = A(p) x + B u + Bd f,                    y = C x            (sensors, m)
 //   x̂' = A_r(p̂) x̂ + B_r u + L (y − C_r x̂),      u = sat(K x̂)       (currents, A)
-// with the rotating unbalance force of SPEC §2.6 (forward whirl), spin angle φ = φ0 + ∫p dt:
-//   f_h = U (p² cos φ + ṗ sin φ),  f_v = U (p² sin φ − ṗ cos φ),
+// with the rotating unbalance force (docs/model.md#unbalance), spin angle φ = φ0 + ∫p dt:
+//   f_h = U (p² cos φ + ṗ sin φ),  f_v = −U (p² sin φ − ṗ cos φ),
+// which turns with the spin (from v towards h) and drives the forward whirl,
 // and the speed ramp p(t) = p0 + α t. The gain-scheduled (GS) controller uses p̂ = p (measured
 // speed) and K(p), L(p) interpolated from the gain table; the conventional controller is fully
-// LTI: fixed K, L and the observer model frozen at A_r(p_lq) (SPEC §6, "designed at the fixed
+// LTI: fixed K, L and the observer model frozen at A_r(p_lq) ("designed at the fixed
 // speed p = 1042").
 //
 // Integrator (exact exponential, no stability limit): time is cut into segments over which the
@@ -15,8 +17,8 @@
 // speed p̄ (exponential midpoint rule, second order in the segment length) and discretised exactly
 // by one matrix exponential of the loop augmented with the unbalance oscillator (Van Loan):
 //   z_{k+1} = Φ(p̄) z_k + Γ(p̄) g_k,   z = [x; x̂],
-// where g_k = U [p² cos φ + α sin φ; p² sin φ − α cos φ] is evaluated with the exact spin angle at
-// the step start and the exact speed at the step midpoint, so the unbalance phase never drifts.
+// where g_k = U [p² cos φ + α sin φ; −(p² sin φ − α cos φ)] is evaluated with the exact spin angle
+// at the step start and the exact speed at the step midpoint, so the unbalance phase never drifts.
 // Sub-steps resolve `samples_per_revolution` points per revolution at p̄. Highest retained and
 // truncated modes and fast observer poles are integrated exactly (the exponential is computed on
 // a LAPACK-balanced matrix). With a current limit, a sub-step whose commanded current saturates
@@ -50,7 +52,8 @@ std::string ToString(ControllerChoice choice);
 ControllerChoice ParseControllerChoice(const std::string& name);
 std::vector<std::string> ControllerChoiceNames();
 
-/// Rotating unbalance of SPEC §2.6: U (kg·m) on the node of the full model's Bd, initial phase φ0.
+/// Rotating unbalance (docs/model.md#unbalance): U (kg·m) on the node of the full model's Bd,
+/// initial phase φ0.
 struct Unbalance {
   double magnitude = 0.0;  ///< U, kg·m
   double phase = 0.0;      ///< φ0, rad

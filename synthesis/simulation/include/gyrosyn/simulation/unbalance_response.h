@@ -1,8 +1,9 @@
-// Frozen-speed unbalance response in the frequency domain (SPEC §2.6, §6): for each speed p the
+// Frozen-speed unbalance response in the frequency domain (docs/model.md#unbalance, docs/synthesis.md): for each speed p the
 // closed loop [x; x̂] of the FULL model with the observer-based controller at p (see
 // simulation.h; the LQ controller is LTI) is driven by the steady rotating unbalance (ṗ = 0):
-//   f_h = U p² cos(p t + φ0) = Re{F_h e^{jpt}},  f_v = U p² sin(p t + φ0) = Re{F_v e^{jpt}},
-//   F_h = U p² e^{jφ0},  F_v = −j U p² e^{jφ0}     (forward whirl, SPEC §2.2).
+//   f_h = U p² cos(p t + φ0) = Re{F_h e^{jpt}},  f_v = −U p² sin(p t + φ0) = Re{F_v e^{jpt}},
+//   F_h = U p² e^{jφ0},  F_v = j U p² e^{jφ0}
+// (the force turns with the spin, from v towards h, and drives the forward whirl; docs/model.md).
 // The steady state is Z = (jp I − A_cl(p))⁻¹ [Bd F; 0]; amplitudes are |C x| and |K x̂| phasors.
 // A steady state only exists when the frozen loop is stable: every point carries the loop's
 // largest eigenvalue real part and a `stable` flag, and unstable points are listed.
