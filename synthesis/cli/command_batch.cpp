@@ -120,9 +120,7 @@ class BatchCommand : public Command {
     const JobSpec spec = LoadJobFile(job.path);
     const model::RotorSpec rotor_spec = model::LoadRotorSpecOrDefault(spec.rotor);
     const model::RotorModel rotor = model::AssembleRotor(rotor_spec);
-    CheckModesPerPlane(
-        spec.design.reduction.modes_per_plane, rotor.dofs_per_plane,
-        spec.Origin("reduction.modes_per_plane") + " (rotor '" + rotor_spec.name + "')");
+    CheckJobForRotor(spec, rotor, " (rotor '" + rotor_spec.name + "')");
   }
 
   int RunHere(const std::vector<BatchJob>& jobs) {

@@ -1,4 +1,6 @@
-// gyrosyn synth: gain-scheduled LQ synthesis (SPEC §5, §6, §8) → DIR/gains.{json,mat,csv,h}.
+// gyrosyn synth: gain-scheduled LQ synthesis (docs/synthesis.md, docs/cli.md) →
+// DIR/gains.{json,mat,csv,h}. With --modes-per-plane auto the order search runs first; when no
+// order is accepted it exits 1 with the search's table.
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -16,9 +18,10 @@ class SynthCommand : public Command {
  public:
   void Configure(CLI::App& sub) override {
     flags_.AddJobFile(sub).AddKeys(
-        sub, {"rotor", "reduction.modes_per_plane", "reduction.method", "synthesis.grid_points",
+        sub, {"rotor", "reduction.modes_per_plane", "reduction.cutoff",
+              "reduction.stability_margin", "reduction.method", "synthesis.grid_points",
               "synthesis.rate", "synthesis.lyapunov", "synthesis.gamma_mode", "synthesis.solver",
-              "synthesis.certify"});
+              "synthesis.lq_speed", "synthesis.certify"});
     sub.add_option("--export-sdpa", export_sdpa_, "Also write the LMIs as SDPA sparse (.dat-s)");
     sub.add_option("--certify-rounds", certify_rounds_, "Refinement rounds for --certify")
         ->check(CLI::Range(1, 50));

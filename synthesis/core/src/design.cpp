@@ -1,6 +1,10 @@
 #include "gyrosyn/synthesis/design.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "gyrosyn/model/reduction.h"
@@ -14,6 +18,8 @@ std::string Fmt(const char* format, double x) {
   std::snprintf(buf, sizeof buf, format, x);
   return buf;
 }
+
+std::string FormatTrials(const std::vector<OrderTrial>& trials);
 
 }  // namespace
 
@@ -36,22 +42,36 @@ std::string DesignOutcome::Summary() const {
         << table.solver.total_iterations << " iterations\n";
   }
   if (certify_message != "off") out << "  certify: " << certify_message << "\n";
+  if (!order_selection.empty()) {
+    out << FormatTrials(order_selection) << "  chosen r = " << plant.modes_per_plane << "\n";
+  }
   out << verification.Report();
   return out.str();
 }
 
 std::vector<FieldError> DesignSettings::Check() const {
   std::vector<FieldError> errors;
-  if (reduction.modes_per_plane < 1) {
-    errors.push_back({"reduction.modes_per_plane",
-                      "must be an integer ≥ 1, got " + std::to_string(reduction.modes_per_plane)});
+  if (!reduction.automatic_order && reduction.modes_per_plane < 1) {
+    errors.push_back({"reduction.modes_per_plane", "must be an integer ≥ 1 or \"auto\", got " +
+                                                       std::to_string(reduction.modes_per_plane)});
+  }
+  if (reduction.cutoff && (!std::isfinite(*reduction.cutoff) || *reduction.cutoff <= 0.0)) {
+    errors.push_back({"reduction.cutoff", "must be a finite frequency > 0 (rad/s), got " +
+                                              Fmt("%.17g", *reduction.cutoff)});
+  }
+  if (!std::isfinite(reduction.stability_margin) || reduction.stability_margin < 0.0) {
+    errors.push_back({"reduction.stability_margin", "must be a finite number ≥ 0 (1/s), got " +
+                                                        Fmt("%.17g", reduction.stability_margin)});
   }
   for (FieldError& e : synthesis.Check()) errors.push_back(std::move(e));
   return errors;
 }
 
-DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSettings& settings,
-                               const DesignRunOptions& options) {
+namespace {
+
+// One design at the fixed order settings.reduction.modes_per_plane.
+DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings& settings,
+                            const DesignRunOptions& options) {
   auto log = [&](const std::string& line) {
     if (options.log) options.log(line);
   };
@@ -76,6 +96,11 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
                                 "] (1 ≤ r ≤ 2n for this rotor), got " + std::to_string(r));
   }
   const SynthesisOptions& opts = settings.synthesis;
+  if (opts.lq_speed > rotor.spec.max_speed) {
+    throw std::invalid_argument("synthesis.lq_speed: must lie in [0, p_max] = [0, " +
+                                Fmt("%.17g", rotor.spec.max_speed) +
+                                "] rad/s for this rotor, got " + Fmt("%.17g", opts.lq_speed));
+  }
   if (cancelled()) return stop();
   out.plant = model::ReduceRotor(rotor, settings.reduction.method, r);
   if (cancelled()) return stop();
@@ -141,7 +166,7 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
     return out;
   }
   if (cancelled()) return stop();
-  const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights);
+  const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights, opts.lq_speed);
   if (!lq.ok()) {
     out.status = Status::Failure(lq.status.code(), "conventional LQ: " + lq.status.message());
     return out;
@@ -192,6 +217,184 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   table.lq.full_stable = out.verification.lq_full_stable;
   out.status = Status::Ok();
   return out;
+}
+
+// Number of plane modes (zero speed, no gyro; ω² < 0 counts: the AMBs' unstable rigid modes)
+// below `cutoff` in the plane with more of them, at least 1, at most 2n.
+int FirstOrderForCutoff(const model::RotorModel& rotor, double cutoff) {
+  const int max_r = rotor.dofs_per_plane;
+  int count = std::min(max_r, 8);
+  for (;;) {
+    int below = 0;
+    bool all_below = true;
+    for (int plane = 0; plane < 2; ++plane) {
+      const Eigen::VectorXd w2 = model::ModalPlane(rotor, plane, count).omega2;
+      int k = 0;
+      for (int i = 0; i < w2.size(); ++i) {
+        if (w2(i) < cutoff * cutoff) ++k;
+      }
+      below = std::max(below, k);
+      all_below = all_below && k == w2.size();
+    }
+    if (!all_below || count == max_r) return std::max(1, below);
+    count = std::min(max_r, 2 * count);
+  }
+}
+
+// The modal plant's state layout is, per plane, [η_1..η_r, η̇_1..η̇_r] with the planes stacked,
+// and the modes of order r are the first r of order r + 1. A solution of order r becomes a start
+// of order r' > r: X padded on the new modes with diag(c, c ω_i²) (the energy metric of the
+// undamped mode, scaled to the old X), Y padded with zeros, Z kept. The solver uses it only when
+// it is strictly feasible (SynthesiseGainScheduled).
+LyapunovSolution EmbedModalSolution(const LyapunovSolution& old, int r, int r_new,
+                                    const model::LpvPlant& plant_new) {
+  const int n_old = 4 * r, n_new = 4 * r_new;
+  std::vector<int> map(n_old);
+  for (int i = 0; i < n_old; ++i) {
+    const int plane = i / (2 * r), j = i % (2 * r);
+    map[i] = plane * 2 * r_new + (j < r ? j : j - r + r_new);
+  }
+  auto pad_x = [&](const Eigen::MatrixXd& X, bool diagonal_fill) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(n_new, n_new);
+    if (X.size() == 0) return Eigen::MatrixXd();
+    for (int a = 0; a < n_old; ++a)
+      for (int b = 0; b < n_old; ++b) out(map[a], map[b]) = X(a, b);
+    if (!diagonal_fill) return out;
+    double c = 0.0;
+    for (int a = 0; a < n_old; ++a) {
+      const int plane = a / (2 * r), j = a % (2 * r);
+      if (j < r) c += X(a, a) / (2.0 * r);
+      (void)plane;
+    }
+    c *= 1e-3;
+    for (int plane = 0; plane < 2; ++plane) {
+      for (int m = r; m < r_new; ++m) {
+        const int pos = plane * 2 * r_new + m, vel = pos + r_new;
+        const double w2 = std::max(1.0, std::abs(plant_new.A0(vel, pos)));
+        out(pos, pos) = c;
+        out(vel, vel) = c * w2;
+      }
+    }
+    return out;
+  };
+  LyapunovSolution s;
+  s.X0 = pad_x(old.X0, true);
+  s.XP = pad_x(old.XP, false);
+  auto pad_y = [&](const Eigen::MatrixXd& Y) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(Y.rows(), n_new);
+    for (int a = 0; a < n_old; ++a) out.col(map[a]) = Y.col(a);
+    return out;
+  };
+  s.Y0 = pad_y(old.Y0);
+  s.YP = old.YP.size() ? pad_y(old.YP) : Eigen::MatrixXd();
+  s.Z = old.Z;
+  return s;
+}
+
+std::string FormatTrials(const std::vector<OrderTrial>& trials) {
+  std::ostringstream out;
+  out << "  order search (accepted: the GS loop on the full model is stable with the margin)\n"
+      << "    r   γ             full max Re λ (1/s)   stable   seconds   warm\n";
+  for (const OrderTrial& t : trials) {
+    char line[200];
+    std::snprintf(line, sizeof line, "    %-3d %-13.6g %-21.6g %-8s %-9.2f %s", t.modes_per_plane,
+                  t.gamma, t.full_max_real, t.full_stable ? "yes" : "no", t.seconds,
+                  t.warm_started ? "yes" : "no");
+    out << line;
+    if (!t.note.empty()) out << "   " << t.note;
+    out << "\n";
+  }
+  return out.str();
+}
+
+// reduction.modes_per_plane = "auto" (docs/synthesis.md#automatic-order-selection).
+DesignOutcome DesignAutomaticOrder(const model::RotorModel& rotor, const DesignSettings& settings,
+                                   const DesignRunOptions& options) {
+  auto log = [&](const std::string& line) {
+    if (options.log) options.log(line);
+  };
+  const double cutoff = settings.reduction.cutoff.value_or(rotor.spec.max_speed);
+  const double margin = settings.reduction.stability_margin;
+  const int max_r = rotor.dofs_per_plane;
+  const int first = FirstOrderForCutoff(rotor, cutoff);
+  log("order search: r from " + std::to_string(first) + " (plane modes below " + Fmt("%g", cutoff) +
+      " rad/s) up to " + std::to_string(max_r) + ", margin " + Fmt("%g", margin) + " s⁻¹");
+  std::vector<OrderTrial> trials;
+  LyapunovSolution warm;
+  int warm_order = 0;
+  DesignOutcome last;
+  for (int r = first; r <= max_r; ++r) {
+    DesignSettings s = settings;
+    s.reduction.automatic_order = false;
+    s.reduction.modes_per_plane = r;
+    DesignRunOptions o = options;
+    o.warm_start = nullptr;
+    LyapunovSolution start;
+    if (warm_order > 0 && settings.reduction.method == model::ReductionMethod::kModal) {
+      start =
+          EmbedModalSolution(warm, warm_order, r, model::ReduceRotor(rotor, s.reduction.method, r));
+      o.warm_start = &start;
+    } else if (r == first) {
+      o.warm_start = options.warm_start;  // the caller's, used only if the size fits
+    }
+    const auto begin = std::chrono::steady_clock::now();
+    DesignOutcome d = DesignAtOrder(rotor, s, o);
+    OrderTrial t;
+    t.modes_per_plane = r;
+    t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    t.warm_started = d.synthesis.note.find("warm-started") != std::string::npos;
+    if (d.cancelled()) {
+      d.order_selection = trials;
+      return d;
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    t.gamma = d.ok() ? d.table.gamma : nan;
+    t.full_max_real = d.ok() && d.verification.full_checked ? d.verification.full_max_real : nan;
+    t.full_stable = d.ok() && d.verification.full_checked && t.full_max_real <= -margin;
+    if (!d.ok()) {
+      t.note = d.status.message();
+    } else if (!t.full_stable) {
+      t.note = "full-model GS loop max Re λ " + Fmt("%.4g", t.full_max_real) + " > −" +
+               Fmt("%g", margin) + " s⁻¹";
+    }
+    trials.push_back(t);
+    log("order search: r = " + std::to_string(r) + ": γ " + Fmt("%.6g", t.gamma) +
+        ", full-model max Re λ " + Fmt("%.4g", t.full_max_real) + " s⁻¹ → " +
+        (t.full_stable ? "accepted" : "rejected") + " (" + Fmt("%.2f", t.seconds) + " s" +
+        (t.warm_started ? ", warm-started" : "") + ")");
+    if (t.full_stable) {
+      d.order_selection = trials;
+      d.table.order_selection = trials;
+      return d;
+    }
+    if (d.synthesis.ok() && settings.reduction.method == model::ReductionMethod::kModal) {
+      warm = d.synthesis.solution;
+      warm_order = r;
+    }
+    last = std::move(d);
+  }
+  DesignOutcome out = std::move(last);
+  out.order_selection = trials;
+  out.status =
+      Status::Failure(StatusCode::kNoStabilisingSolution,
+                      "no order r in [" + std::to_string(first) + ", " + std::to_string(max_r) +
+                          "] gives a gain-scheduled loop stable on the full model with margin " +
+                          Fmt("%g", margin) + " s⁻¹\n" + FormatTrials(trials));
+  return out;
+}
+
+}  // namespace
+
+DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSettings& settings,
+                               const DesignRunOptions& options) {
+  const std::vector<FieldError> errors = settings.Check();
+  if (!errors.empty()) throw std::invalid_argument(errors.front().ToString());
+  if (settings.reduction.automatic_order) return DesignAutomaticOrder(rotor, settings, options);
+  return DesignAtOrder(rotor, settings, options);
+}
+
+std::string FormatOrderSelection(const std::vector<OrderTrial>& trials) {
+  return FormatTrials(trials);
 }
 
 }  // namespace gyrosyn::synthesis

@@ -109,6 +109,10 @@ std::vector<FieldError> SynthesisOptions::Check() const {
     }
     errors.push_back({"synthesis.solver", "must be one of " + expected + ", got '" + solver + "'"});
   }
+  if (!std::isfinite(lq_speed) || lq_speed < 0.0) {
+    errors.push_back({"synthesis.lq_speed",
+                      "must be a finite speed ≥ 0 (and ≤ p_max), got " + Number(lq_speed)});
+  }
   for (double p : extra_speeds) {
     if (!std::isfinite(p) || p < 0.0) {
       errors.push_back({"synthesis.extra_speeds", Number(p) + " is not a speed ≥ 0"});

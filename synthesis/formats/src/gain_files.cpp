@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -124,6 +125,21 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                             {"Y0", MatrixToJson(t.solution.Y0)},
                             {"YP", MatrixToJson(t.solution.YP)},
                             {"Z", MatrixToJson(t.solution.Z)}};
+  if (!t.order_selection.empty()) {
+    // A failed design's γ and max Re λ are NaN: written as null.
+    auto finite = [](double x) { return std::isfinite(x) ? json(x) : json(); };
+    json trials = json::array();
+    for (const OrderTrial& o : t.order_selection) {
+      trials.push_back({{"modes_per_plane", o.modes_per_plane},
+                        {"gamma", finite(o.gamma)},
+                        {"full_max_real", finite(o.full_max_real)},
+                        {"full_stable", o.full_stable},
+                        {"seconds", o.seconds},
+                        {"warm_started", o.warm_started},
+                        {"note", o.note}});
+    }
+    j["order_selection"] = std::move(trials);
+  }
   return j;
 }
 
@@ -215,6 +231,31 @@ GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source) 
   t.solution.YP = Matrix(sol, "YP", source, "lyapunov_solution");
   t.solution.Z = Matrix(sol, "Z", source, "lyapunov_solution");
   if (t.solution.X0.size() == 0) Fail(source, "lyapunov_solution.X0", "missing or empty");
+
+  // Optional: present when the order was chosen by the search (modes_per_plane = "auto").
+  if (j.contains("order_selection")) {
+    const json& trials = j["order_selection"];
+    if (!trials.is_array()) Fail(source, "order_selection", "must be an array");
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (size_t i = 0; i < trials.size(); ++i) {
+      const std::string prefix = "order_selection[" + std::to_string(i) + "]";
+      const json& o = trials[i];
+      OrderTrial trial;
+      trial.modes_per_plane = Integer(o, "modes_per_plane", source, prefix);
+      trial.gamma =
+          o.contains("gamma") && o["gamma"].is_null() ? nan : Number(o, "gamma", source, prefix);
+      trial.full_max_real = o.contains("full_max_real") && o["full_max_real"].is_null()
+                                ? nan
+                                : Number(o, "full_max_real", source, prefix);
+      trial.full_stable = Boolean(o, "full_stable", source, prefix);
+      trial.seconds = Number(o, "seconds", source, prefix);
+      if (o.contains("warm_started")) {
+        trial.warm_started = Boolean(o, "warm_started", source, prefix);
+      }
+      if (o.contains("note")) trial.note = String(o, "note", source, prefix);
+      t.order_selection.push_back(trial);
+    }
+  }
 
   t.Validate(source);
   return t;

@@ -174,7 +174,7 @@ WeightBounds GetBounds(const json& v, const std::string& where) {
 
 // --- the key table ------------------------------------------------------------------------------
 
-enum class KeyType { kInteger, kNumber, kBoolean, kName, kPath, kBounds };
+enum class KeyType { kInteger, kNumber, kBoolean, kName, kPath, kBounds, kOrder };
 
 struct Key {
   JobKeyInfo info;
@@ -252,9 +252,44 @@ std::vector<Key> BuildKeys() {
         job->design.reduction.method = model::ParseReductionMethod(s);
       },
       [](const JobSpec& job) { return ToString(job.design.reduction.method); }));
-  keys.push_back(IntegerKey("reduction.modes_per_plane", "--modes-per-plane",
-                            "Modes per plane r, 1 ≤ r ≤ 2n (default 3)",
-                            [](J job) -> int& { return job->design.reduction.modes_per_plane; }));
+  keys.push_back(
+      {{"reduction.modes_per_plane", "--modes-per-plane",
+        "Modes per plane r, 1 ≤ r ≤ 2n, or auto (order search; default 3)"},
+       KeyType::kOrder,
+       [](const json& v, const std::string& w, JobSpec* job) {
+         ReductionSettings& red = job->design.reduction;
+         if (v.is_string()) {
+           if (v.get<std::string>() != "auto") {
+             Fail(w, "must be an integer ≥ 1 or \"auto\", got '" + v.get<std::string>() + "'");
+           }
+           red.automatic_order = true;
+           return;
+         }
+         if (!(v.is_number_integer() || v.is_number_unsigned())) {
+           Fail(w, "must be an integer ≥ 1 or \"auto\", got " + TypeName(v));
+         }
+         red.modes_per_plane = GetInteger(v, w);
+         red.automatic_order = false;
+       },
+       [](const JobSpec& job) {
+         return job.design.reduction.automatic_order ? json("auto")
+                                                     : json(job.design.reduction.modes_per_plane);
+       }});
+  keys.push_back({{"reduction.cutoff", "--cutoff",
+                   "Order search: keep every plane mode below this frequency, rad/s (> 0; "
+                   "default p_max)"},
+                  KeyType::kNumber,
+                  [](const json& v, const std::string& w, JobSpec* job) {
+                    job->design.reduction.cutoff = GetNumber(v, w);
+                  },
+                  [](const JobSpec& job) {
+                    return job.design.reduction.cutoff ? json(*job.design.reduction.cutoff)
+                                                       : json();
+                  }});
+  keys.push_back(
+      NumberKey("reduction.stability_margin", "--order-margin",
+                "Order search: required full-model GS stability margin, 1/s (≥ 0, default 1)",
+                [](J job) -> double& { return job->design.reduction.stability_margin; }));
   keys.push_back(NumberKey("weights.displacement_ref", "--displacement-ref",
                            "Displacement weight y_ref, m (default 1e-4)", [](J job) -> double& {
                              return job->design.synthesis.weights.displacement_ref;
@@ -289,6 +324,10 @@ std::vector<Key> BuildKeys() {
       "synthesis.solver", "--solver", "SDP solver (default ipopt)", SolverNames,
       [](J job, const std::string& s) { job->design.synthesis.solver = s; },
       [](const JobSpec& job) { return job.design.synthesis.solver; }));
+  keys.push_back(
+      NumberKey("synthesis.lq_speed", "--lq-speed",
+                "Design speed of the conventional LQ baseline, rad/s (in [0, p_max], default 1042)",
+                [](J job) -> double& { return job->design.synthesis.lq_speed; }));
   keys.push_back({{"synthesis.certify", "--certify",
                    "Refine the grid where the dense LMI check fails, re-solve (default false)"},
                   KeyType::kBoolean,
@@ -430,6 +469,9 @@ json OverrideValue(const Key& key, const std::string& text, const std::string& w
       if (text.empty() || *end != '\0') Fail(where, "must be a number, got '" + text + "'");
       return json(v);
     }
+    case KeyType::kOrder:
+      if (text == "auto") return json(text);
+      return OverrideValue(Key{key.info, KeyType::kInteger, nullptr, nullptr}, text, where);
     case KeyType::kBoolean:
       if (text == "true" || text == "1") return json(true);
       if (text == "false" || text == "0") return json(false);
@@ -690,6 +732,20 @@ void ApplyOverrides(const std::vector<JobOverride>& overrides, JobSpec* job) {
     job->origins[o.key] = where;
   }
   job->Validate();
+}
+
+void CheckJobForRotor(const JobSpec& job, const model::RotorModel& rotor,
+                      const std::string& suffix) {
+  if (!job.design.reduction.automatic_order) {
+    CheckModesPerPlane(job.design.reduction.modes_per_plane, rotor.dofs_per_plane,
+                       job.Origin("reduction.modes_per_plane") + suffix);
+  }
+  const double pmax = rotor.spec.max_speed;
+  const double lq = job.design.synthesis.lq_speed;
+  if (lq > pmax) {
+    Fail(job.Origin("synthesis.lq_speed") + suffix,
+         "must lie in [0, p_max] = [0, " + Num(pmax) + "] rad/s for this rotor, got " + Num(lq));
+  }
 }
 
 void CheckModesPerPlane(int r, int max_modes, const std::string& where) {

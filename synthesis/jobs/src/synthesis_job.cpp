@@ -21,9 +21,8 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const SynthesisJobOption
 SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& spec,
                                     const SynthesisJobOptions& options) {
   const model::RotorModel rotor = model::AssembleRotor(spec);
-  // r against the rotor here, where the key's origin (file and line) is known.
-  CheckModesPerPlane(job.design.reduction.modes_per_plane, rotor.dofs_per_plane,
-                     job.Origin("reduction.modes_per_plane"));
+  // r and the LQ speed against the rotor here, where the keys' origins (file and line) are known.
+  CheckJobForRotor(job, rotor);
   DesignRunOptions run = options;
   if (!options.export_sdpa.empty()) {
     const std::string path = options.export_sdpa;

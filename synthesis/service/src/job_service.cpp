@@ -166,12 +166,14 @@ void ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor, const std:
         std::to_string(limits.max_rotor_nodes) + " (gyrosyn serve --max-rotor-nodes)");
   }
   const model::RotorModel model = model::AssembleRotor(spec);
-  CheckModesPerPlane(job.design.reduction.modes_per_plane, model.dofs_per_plane,
-                     job.Origin("reduction.modes_per_plane"));
-  // The eigenvalue checks of the verification: one (8n + 4r)-order closed loop per dense speed.
+  CheckJobForRotor(job, model);
+  // The eigenvalue checks of the verification: one (8n + 4r)-order closed loop per dense speed;
+  // with modes_per_plane = "auto", as many verifications as orders may be tried (r up to 2n).
   const double dense = static_cast<double>(grid - 1) * VerificationOptions{}.density + 1.0;
-  const double order = 4.0 * model.dofs_per_plane + 4.0 * job.design.reduction.modes_per_plane;
-  const double work = dense * order * order * order;
+  const bool search = job.design.reduction.automatic_order;
+  const double r = search ? model.dofs_per_plane : job.design.reduction.modes_per_plane;
+  const double order = 4.0 * model.dofs_per_plane + 4.0 * r;
+  const double work = dense * order * order * order * (search ? model.dofs_per_plane : 1.0);
   if (work > limits.max_verification_work) {
     throw std::invalid_argument(
         source + ": the verification of this job (" + Count(dense) +

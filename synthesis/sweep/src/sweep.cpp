@@ -244,7 +244,8 @@ std::string SweepCase::Label() const {
 
 JobSpec SweepCase::ApplyTo(const JobSpec& base) const {
   JobSpec job = base;
-  job.design.reduction.modes_per_plane = order;
+  job.design.reduction.modes_per_plane = order;  // a sweep's --orders replace "auto"
+  job.design.reduction.automatic_order = false;
   job.design.reduction.method = method;
   job.design.synthesis.grid_points = grid;
   job.design.synthesis.lyapunov = lyapunov;

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,16 @@ namespace gyrosyn::synthesis {
 struct ReductionSettings {
   model::ReductionMethod method = model::ReductionMethod::kModal;
   int modes_per_plane = 3;  ///< r ≥ 1 (≤ 2n of the rotor, checked by DesignController)
+  /// modes_per_plane = "auto": choose r by DesignController's order search (see there);
+  /// modes_per_plane is then ignored on input and set to the chosen r in the outcome.
+  bool automatic_order = false;
+  /// Order search only: every plane mode (zero speed, no gyro) below this frequency is kept by
+  /// the first order tried, rad/s; unset = the rotor's p_max. Finite > 0.
+  std::optional<double> cutoff;
+  /// Order search only: an order is accepted when the gain-scheduled observer-based loop on the
+  /// FULL model has every eigenvalue real part ≤ −stability_margin at every verification speed,
+  /// s⁻¹. Finite ≥ 0.
+  double stability_margin = 1.0;
 };
 
 /// Everything that determines a design: reduction, synthesis options (grid, rate, Lyapunov
@@ -72,12 +83,28 @@ struct DesignOutcome {
   LqrLowerBound bound;
   std::string certify_message = "off";
   GainTable table;  ///< complete only when ok (rotor_path left empty: the caller knows it)
+  /// The automatic order search (also when it failed); empty when r was given.
+  std::vector<OrderTrial> order_selection;
   VerificationReport verification;
   std::string Summary() const;  ///< γ, bound, gap, solver line, verification verdict
 };
 
 /// Designs and verifies the controller for the assembled `rotor`.
+///
+/// With settings.reduction.automatic_order (modes_per_plane = "auto") it searches the order:
+/// r starts at the smallest order whose zero-speed plane modes (per plane, no gyro) include every
+/// mode below reduction.cutoff (default p_max; the AMBs' unstable rigid modes count as below) and
+/// rises by one up to 2n until the gain-scheduled observer-based loop on the FULL model has
+/// max Re λ ≤ −reduction.stability_margin at every verification speed. Each order is a complete
+/// design (synthesis, lower bound, observers, LQ baseline, verification); the modal reduction
+/// warm-starts each solve from the previous order's solution (used only when strictly feasible).
+/// The outcome of the accepted order carries every order tried (order_selection, also in the
+/// table); if no order is accepted the outcome fails (kNoStabilisingSolution) with the last
+/// design's data and the table of the search in the message.
 DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSettings& settings,
                                const DesignRunOptions& options = {});
+
+/// The order search as a text table (one line per order tried).
+std::string FormatOrderSelection(const std::vector<OrderTrial>& trials);
 
 }  // namespace gyrosyn::synthesis

@@ -62,13 +62,17 @@ struct SynthesisOptions {
   std::string solver = "ipopt";  ///< a name of solvers::SdpSolverNames()
   /// Extra synthesis speeds (rad/s) beyond the uniform grid (used by --certify refinement).
   std::vector<double> extra_speeds;
+  /// Design speed of the conventional LQ baseline (state feedback and observer at one fixed
+  /// speed, lq.h), rad/s; finite ≥ 0 here, ≤ p_max checked where the rotor is known.
+  double lq_speed = 1042.0;
   /// Run control, not part of the problem: called once per solver iteration (phase, iteration,
   /// objective, gap) and polled for cancellation (status kCancelled). Passed to the SDP solver.
   std::function<void(const solvers::SdpProgress&)> progress;
   const std::atomic<bool>* cancel = nullptr;
   /// Broken rules, fields named by their job keys: "synthesis.grid_points" (2 … kMaxGridPoints),
   /// "synthesis.rate" (finite ≥ 0), "weights.*" (finite > 0), "synthesis.solver" (a registered
-  /// solver), "synthesis.extra_speeds" (finite ≥ 0). Empty = valid.
+  /// solver), "synthesis.extra_speeds" (finite ≥ 0), "synthesis.lq_speed" (finite ≥ 0). Empty =
+  /// valid.
   std::vector<FieldError> Check() const;
   /// Throws std::invalid_argument with the first broken rule of Check().
   void Validate() const;

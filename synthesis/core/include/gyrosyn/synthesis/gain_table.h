@@ -53,6 +53,17 @@ struct LqController {
   bool full_stable = false;
 };
 
+/// One order tried by the automatic order search (reduction.modes_per_plane = "auto").
+struct OrderTrial {
+  int modes_per_plane = 0;
+  double gamma = 0.0;          ///< γ of that design (NaN when the design failed)
+  double full_max_real = 0.0;  ///< largest Re λ of the GS loop on the full model, s⁻¹ (NaN: failed)
+  bool full_stable = false;   ///< full_max_real ≤ −stability_margin
+  double seconds = 0.0;       ///< wall time of that design incl. verification, s
+  bool warm_started = false;  ///< the solve started from the previous order's solution
+  std::string note;           ///< why it was rejected (empty when accepted)
+};
+
 struct GainTable {
   std::vector<double> speeds;      ///< p_k, rad/s, strictly ascending
   std::vector<Eigen::MatrixXd> K;  ///< K(p_k), (nu×n)
@@ -68,6 +79,8 @@ struct GainTable {
   SolverSummary solver;
   LqController lq;
   VerificationSummary verification;
+  /// The automatic order search, in the order tried (empty when r was given).
+  std::vector<OrderTrial> order_selection;
 
   int states() const { return plant.states(); }
   int inputs() const { return plant.inputs(); }

@@ -72,8 +72,10 @@ struct ObserverSchedule {
 ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weights& weights,
                                         const std::vector<double>& speeds);
 
-/// The conventional controller of SPEC §6: LQ state feedback + observer at a fixed speed.
-inline constexpr double kConventionalSpeed = 1042.0;  ///< rad/s, the first critical speed
+/// The conventional controller (docs/synthesis.md): LQ state feedback + observer at a fixed speed.
+/// The default design speed, the paper's first critical speed; a design takes it from the job key
+/// synthesis.lq_speed (SynthesisOptions::lq_speed).
+inline constexpr double kConventionalSpeed = 1042.0;  ///< rad/s
 struct ConventionalLq {
   Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
   bool ok() const { return status.ok(); }

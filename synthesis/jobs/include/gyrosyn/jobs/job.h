@@ -3,9 +3,9 @@
 // error; command-line flags override job values.
 //
 //   rotor = "model/rotors/mbc500.toml"     # relative paths: against the job file's folder
-//   [reduction]  method, modes_per_plane
+//   [reduction]  method, modes_per_plane (an integer or "auto"), cutoff, stability_margin
 //   [weights]    displacement_ref, velocity_ref, current_ref, sensor_noise
-//   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, certify
+//   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, lq_speed, certify
 //   [simulation] acceleration, controller, current_limit
 //   [tuning]     algorithm, max_evals, objective, stability_margin, current_limit,
 //                response_points, and per-weight bounds: displacement_ref = [lo, hi], velocity_ref,
@@ -151,5 +151,11 @@ void ApplyOverrides(const std::vector<JobOverride>& overrides, JobSpec* job);
 /// Throws std::invalid_argument unless 1 ≤ r ≤ max_modes (= 2n for the rotor), naming `where`
 /// (e.g. "job.toml:4: key 'reduction.modes_per_plane'" or "--modes-per-plane").
 void CheckModesPerPlane(int r, int max_modes, const std::string& where);
+
+/// The rules of a job that need its rotor: 1 ≤ r ≤ 2n (unless modes_per_plane = "auto") and
+/// synthesis.lq_speed ≤ p_max. Throws std::invalid_argument naming the key's origin (file and
+/// line, or flag) followed by `suffix` (e.g. " (rotor 'x')").
+void CheckJobForRotor(const JobSpec& job, const model::RotorModel& rotor,
+                      const std::string& suffix = "");
 
 }  // namespace gyrosyn::synthesis
