@@ -4,14 +4,18 @@
 // runs, as child processes of this same executable so that every step is exactly the subcommand a
 // user would run by hand:
 //   model --json --campbell   → DIR/<rotor>/model.json, campbell.csv/.png      (Table 1)
-//   reduce --bode-speed 628 --compare-conventional → plant.*, bode.*, reduction.json (Fig. 3)
-//   synth                      → gains.{json,mat,csv,h}                        (γ, bound, checks)
+//   synth --modes-per-plane auto (unless the job fixes r)
+//                              → gains.{json,mat,csv,h}      (order search, γ, bound, checks)
+//   reduce --modes-per-plane R --bode-speed 628 --compare-conventional
+//                              → plant.*, bode.*, reduction.json   (Fig. 3, at the chosen R)
 //   simulate --controller both → runup.*, unbalance_response.*, simulation.json (Figs. 4, 5)
-// and then writes DIR/report.md from those JSON artefacts. A failed step is reported in the
+// and then writes DIR/report.md from those JSON artefacts, opening with a table of the paper's
+// claims (Table 1, Figs. 3–5) and whether each was reproduced. A failed step is reported in the
 // report and makes the exit code 1; the remaining steps of that rotor are skipped.
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -36,6 +40,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr double kBodeSpeed = 628.0;  // rad/s, the paper's Fig. 3
+constexpr int kPaperOrder = 3;        // modes per plane of both of the paper's examples
 const double kPaperTable1[] = {1042.0, 2306.0, 3896.0, 4817.0};
 
 std::string Fmt(const char* format, double x) {
@@ -104,7 +109,9 @@ struct RotorRun {
 class RunCommand : public Command {
  public:
   void Configure(CLI::App& sub) override {
-    sub.add_option("--job", job_, "Job file (TOML, SPEC §9); default: every key at its default");
+    sub.add_option("--job", job_,
+                   "Job file (TOML, docs/formats.md); default: every key at its default and "
+                   "reduction.modes_per_plane = \"auto\"");
     sub.add_option("--out", out_, "Output folder for the report and all artefacts")
         ->capture_default_str();
     sub.add_option("--grid", grid_, "Override the synthesis grid (≥ 2; smaller = faster)");
@@ -171,15 +178,32 @@ class RunCommand : public Command {
     };
     step("model", {"model", "--rotor", rotor, "--json", "--campbell", dir + "/campbell.csv"},
          dir + "/model.json");
-    step("reduce",
-         {"reduce", "--rotor", rotor, "--method", model::ToString(job.design.reduction.method),
-          "--modes-per-plane", std::to_string(job.design.reduction.modes_per_plane), "--bode-speed",
-          Fmt("%g", kBodeSpeed), "--compare-conventional", "--out", dir});
     std::vector<std::string> synth = {"synth", "--rotor", rotor, "--out", dir};
     if (!job_.empty()) synth.insert(synth.begin() + 1, {"--job", job_});
+    // The order: the job's r if it gives one, else the automatic search.
+    if (job.origins.count("reduction.modes_per_plane") == 0) {
+      synth.insert(synth.end(), {"--modes-per-plane", "auto"});
+    }
     if (grid_ != 0) synth.insert(synth.end(), {"--grid", std::to_string(grid_)});
     if (!solver_.empty()) synth.insert(synth.end(), {"--solver", solver_});
     step("synth", synth);
+    // Fig. 3 at the order the synthesis used.
+    int order = job.design.reduction.modes_per_plane;
+    const json gains = ReadJson(run->dir / "gains.json");
+    if (gains.contains("modes_per_plane") && gains["modes_per_plane"].is_number_integer()) {
+      order = gains["modes_per_plane"].get<int>();
+    }
+    step("reduce",
+         {"reduce", "--rotor", rotor, "--method", model::ToString(job.design.reduction.method),
+          "--modes-per-plane", std::to_string(order), "--bode-speed", Fmt("%g", kBodeSpeed),
+          "--compare-conventional", "--out", dir});
+    // The paper's order too, when the search chose another (Fig. 3 at r = 3).
+    if (order != kPaperOrder) {
+      step("reduce (r = 3)",
+           {"reduce", "--rotor", rotor, "--method", model::ToString(job.design.reduction.method),
+            "--modes-per-plane", std::to_string(kPaperOrder), "--bode-speed", Fmt("%g", kBodeSpeed),
+            "--compare-conventional", "--out", dir + "/paper_order"});
+    }
     std::vector<std::string> sim = {"simulate",
                                     "--gains",
                                     dir + "/gains.json",
@@ -202,11 +226,222 @@ class RunCommand : public Command {
     return "![" + alt + "](" + (dir.filename() / file).string() + ")\n";
   }
 
+  // What the artefacts of one rotor say about the paper's claims (NaN / false when missing).
+  struct RotorFacts {
+    std::vector<double> flexible;  ///< horizontal free–free flexible frequencies, rad/s
+    int order = 0;                 ///< modes per plane of the gains (0: no gains)
+    bool searched = false;         ///< the order came from the automatic search
+    double modal_error = NAN, conventional_error = NAN;
+    int modal_states = 0, conventional_states = 0, full_states = 0;
+    double paper_modal_error = NAN, paper_conventional_error = NAN;  ///< at r = 3 when r ≠ 3
+    bool have_gains = false, gs_full_stable = false, lq_full_stable = false;
+    double gs_full_max_real = NAN, lq_full_max_real = NAN, lq_speed = NAN;
+    bool have_sim = false, gs_diverged = false, lq_diverged = false;
+    double gs_peak = NAN, lq_peak = NAN, gs_peak_speed = NAN, lq_peak_speed = NAN;
+    double gs_max = NAN, gs_max_speed = NAN;  ///< whole run-up
+    std::string order_table;                  ///< markdown rows of the order search
+  };
+
+  static RotorFacts ReadFacts(const fs::path& d) {
+    RotorFacts f;
+    const json model = ReadJson(d / "model.json");
+    if (model.contains("free_free") && model["free_free"].contains("horizontal")) {
+      for (const auto& w : model["free_free"]["horizontal"]) {
+        if (w.is_number() && w.get<double>() > 1.0) f.flexible.push_back(w.get<double>());
+      }
+    }
+    const json red = ReadJson(d / "reduction.json");
+    if (red.contains("band_error") && red["band_error"].is_object()) {
+      f.modal_error = Num(red["band_error"], red.value("method", "modal").c_str());
+      f.conventional_error = Num(red["band_error"], "conventional");
+      f.modal_states = red["reduced_states"].value(red.value("method", "modal"), 0);
+      f.conventional_states = red["reduced_states"].value("conventional", 0);
+      f.full_states = red["reduced_states"].value("full", 0);
+    }
+    const json paper = ReadJson(d / "paper_order" / "reduction.json");
+    if (paper.contains("band_error") && paper["band_error"].is_object()) {
+      f.paper_modal_error = Num(paper["band_error"], paper.value("method", "modal").c_str());
+      f.paper_conventional_error = Num(paper["band_error"], "conventional");
+    }
+    const json gains = ReadJson(d / "gains.json");
+    if (gains.is_object() && gains.contains("verification")) {
+      f.have_gains = true;
+      f.order = gains.value("modes_per_plane", 0);
+      const json& v = gains["verification"];
+      f.gs_full_stable = v.value("full_stable", false);
+      f.gs_full_max_real = Num(v, "full_max_real");
+      f.lq_full_stable = gains["lq"].value("full_stable", false);
+      f.lq_full_max_real = Num(gains["lq"], "full_max_real");
+      f.lq_speed = Num(gains["lq"], "p");
+      if (gains.contains("order_selection") && gains["order_selection"].is_array()) {
+        f.searched = true;
+        std::ostringstream rows;
+        for (const auto& t : gains["order_selection"]) {
+          rows << "| " << t.value("modes_per_plane", 0) << " | "
+               << (t["gamma"].is_number() ? Fmt("%.6g", t["gamma"].get<double>()) : "—") << " | "
+               << (t["full_max_real"].is_number() ? Fmt("%.4g", t["full_max_real"].get<double>())
+                                                  : "—")
+               << " | " << (t.value("full_stable", false) ? "**yes**" : "no") << " | "
+               << Fmt("%.2f", Num(t, "seconds")) << " | "
+               << (t.value("warm_started", false) ? "yes" : "no") << " | "
+               << t.value("note", std::string()) << " |\n";
+        }
+        f.order_table = rows.str();
+      }
+    }
+    const json sim = ReadJson(d / "simulation.json");
+    if (sim.contains("controllers") && sim["controllers"].is_object()) {
+      f.have_sim = true;
+      const json& c = sim["controllers"];
+      if (c.contains("gs")) {
+        f.gs_diverged = c["gs"].value("diverged", false);
+        f.gs_peak = Num(c["gs"], "window_peak_displacement");
+        f.gs_peak_speed = Num(c["gs"], "window_peak_speed");
+        f.gs_max = Num(c["gs"], "peak_displacement");
+        f.gs_max_speed = Num(c["gs"], "peak_speed");
+      }
+      if (c.contains("lq")) {
+        f.lq_diverged = c["lq"].value("diverged", false);
+        f.lq_peak = Num(c["lq"], "window_peak_displacement");
+        f.lq_peak_speed = Num(c["lq"], "window_peak_speed");
+      }
+    }
+    return f;
+  }
+
+  // The table "the paper's claims" (only for the default pair of rotors, which the claims are
+  // about): one row per claim with gyrosyn's numbers and the verdict.
+  static std::string ClaimsTable(const RotorFacts& light, const RotorFacts& heavy) {
+    std::ostringstream md;
+    md << "## The paper's claims\n\n"
+       << "| claim (paper) | gyrosyn | verdict |\n|---|---|---|\n";
+    // Table 1.
+    {
+      std::ostringstream got;
+      double worst = light.flexible.size() >= 4 ? 0.0 : NAN;
+      for (size_t k = 0; k < 4 && k < light.flexible.size(); ++k) {
+        got << (k ? ", " : "") << Fmt("%.2f", light.flexible[k]);
+        worst = std::max(worst, std::abs(light.flexible[k] - kPaperTable1[k]) / kPaperTable1[k]);
+      }
+      md << "| Table 1: MBC500 free–free frequencies 1042, 2306, 3896, 4817 rad/s | " << got.str()
+         << " rad/s (largest deviation " << Fmt("%.3f", 100.0 * worst) << " %) | "
+         << (std::isfinite(worst) && worst < 5e-3 ? "reproduced" : "**not reproduced**") << " |\n";
+    }
+    // Fig. 3: the proposed (speed-independent) reduction about as accurate as the conventional
+    // fixed-speed one, same number of states, at p = 628 rad/s.
+    for (const RotorFacts* f : {&light, &heavy}) {
+      const bool mbc = f == &light;
+      md << "| Fig. 3: proposed reduction as accurate as the conventional one ("
+         << (mbc ? "MBC500" : "heavy disk") << ", band 10–2000 rad/s at 628 rad/s) | ";
+      if (!std::isfinite(f->modal_error) || !std::isfinite(f->conventional_error)) {
+        md << "no reduction.json | **not run** |\n";
+        continue;
+      }
+      // "As accurate": not worse than the conventional reduction by more than a factor 2, or
+      // both below 1 % of the peak gain.
+      auto as_accurate = [](double proposed, double conventional) {
+        return proposed <= 2.0 * conventional || (proposed < 1e-2 && conventional < 1e-2);
+      };
+      const bool full = f->full_states > 0 && f->modal_states == f->full_states;
+      const bool at_paper = f->order == kPaperOrder;
+      if (!at_paper && std::isfinite(f->paper_modal_error)) {
+        md << "r = 3: proposed " << Fmt("%.2e", f->paper_modal_error) << ", conventional "
+           << Fmt("%.2e", f->paper_conventional_error) << "; ";
+      }
+      md << "r = " << f->order << " (" << f->modal_states << " states"
+         << (full ? ", = the full model" : "") << "): proposed " << Fmt("%.2e", f->modal_error)
+         << ", conventional " << Fmt("%.2e", f->conventional_error) << " | ";
+      const bool ok_chosen = as_accurate(f->modal_error, f->conventional_error);
+      const bool ok_paper =
+          at_paper ? ok_chosen
+                   : std::isfinite(f->paper_modal_error) &&
+                         as_accurate(f->paper_modal_error, f->paper_conventional_error);
+      std::string verdict;
+      if (ok_paper) {
+        verdict = "reproduced";
+      } else if (ok_chosen && !full) {
+        verdict = "reproduced only at r = " + std::to_string(f->order);
+      } else {
+        const double e = at_paper ? f->modal_error : f->paper_modal_error;
+        const double c = at_paper ? f->conventional_error : f->paper_conventional_error;
+        verdict = "**not reproduced** at r = 3 (proposed error " + Fmt("%.1f", e / c) +
+                  "× the conventional)";
+        if (full) verdict += "; at r = " + std::to_string(f->order) + " both are the full model";
+      }
+      md << verdict << " |\n";
+    }
+    // Fig. 4: MBC500, GS ≈ LQ (both stable, similar peaks at the first critical speed).
+    {
+      const RotorFacts& f = light;
+      md << "| Fig. 4: MBC500, GS and LQ(" << Fmt("%.0f", f.lq_speed)
+         << " rad/s) both pass the first critical speed with about the same amplitude | ";
+      if (!f.have_gains || !f.have_sim) {
+        md << "missing artefacts | **not run** |\n";
+      } else {
+        const double ratio = f.gs_peak / f.lq_peak;
+        md << "r = " << f.order << "; full model: GS max Re λ " << Fmt("%.3g", f.gs_full_max_real)
+           << ", LQ " << Fmt("%.3g", f.lq_full_max_real) << " s⁻¹; run-up peak near the "
+           << "critical speed GS " << Fmt("%.2f", 1e6 * f.gs_peak) << " µm at "
+           << Fmt("%.0f", f.gs_peak_speed) << " rad/s" << (f.gs_diverged ? " (diverged)" : "")
+           << ", LQ " << Fmt("%.2f", 1e6 * f.lq_peak) << " µm at " << Fmt("%.0f", f.lq_peak_speed)
+           << " rad/s" << (f.lq_diverged ? " (diverged)" : "") << " (GS/LQ " << Fmt("%.2f", ratio)
+           << ") | ";
+        const bool ok = f.gs_full_stable && f.lq_full_stable && !f.gs_diverged && !f.lq_diverged &&
+                        std::isfinite(ratio) && ratio > 0.75 && ratio < 1.25;
+        md << (ok ? (f.order == 3 ? "reproduced"
+                                  : "reproduced only at r = " + std::to_string(f.order))
+                  : "**not reproduced**")
+           << " |\n";
+      }
+    }
+    // Fig. 5: heavy disk, GS stable and passes the critical speed, LQ does not.
+    {
+      const RotorFacts& f = heavy;
+      md << "| Fig. 5: heavy disk, GS stable through the critical speed, LQ("
+         << Fmt("%.0f", f.lq_speed) << " rad/s) unstable | ";
+      if (!f.have_gains) {
+        md << "no gains (synthesis failed: no order gave a stable GS loop, see the console) | "
+              "**not reproduced** |\n";
+      } else {
+        md << "r = " << f.order << (f.searched ? " (order search)" : "")
+           << "; full model: GS max Re λ " << Fmt("%.3g", f.gs_full_max_real) << " s⁻¹ ("
+           << (f.gs_full_stable ? "stable" : "unstable") << "), LQ "
+           << Fmt("%.3g", f.lq_full_max_real) << " s⁻¹ ("
+           << (f.lq_full_stable ? "stable" : "unstable") << ")";
+        if (f.have_sim) {
+          md << "; run-up: GS "
+             << (f.gs_diverged ? "diverged"
+                               : "passes, peak " + Fmt("%.2f", 1e6 * f.gs_max) + " µm at " +
+                                     Fmt("%.0f", f.gs_max_speed) + " rad/s")
+             << ", LQ "
+             << (f.lq_diverged ? "diverged"
+                               : "passes, peak " + Fmt("%.2f", 1e6 * f.lq_peak) + " µm");
+        }
+        md << " | ";
+        const bool ok = f.gs_full_stable && !f.lq_full_stable && f.have_sim && !f.gs_diverged;
+        md << (ok ? (f.order == 3 ? "reproduced"
+                                  : "reproduced only at r = " + std::to_string(f.order) +
+                                        " (the paper used r = 3)")
+                  : "**not reproduced**")
+           << " |\n";
+      }
+    }
+    md << "\nThe paper designs both examples with r = 3 modes per plane. gyrosyn chooses r by "
+          "its order search (the smallest order keeping every plane mode below p_max, raised "
+          "until the gain-scheduled loop is stable on the full model with margin); where that "
+          "is not 3 the verdict says so.\n\n";
+    return md.str();
+  }
+
   void WriteReport(const std::vector<RotorRun>& runs) const {
     std::ostringstream md;
     md << "# gyrosyn run report\n\n"
-       << "Pipeline of SPEC §1 on " << runs.size() << " rotor(s). Every number below is read "
+       << "The pipeline (model → order search and synthesis → reduction check → run-up) on "
+       << runs.size() << " rotor(s). Every number below is read "
        << "from the JSON artefacts in the rotor folders; every plot is a PNG beside them.\n\n";
+    if (runs.size() == 2 && runs[0].name == "mbc500" && runs[1].name == "mbc500_heavy") {
+      md << ClaimsTable(ReadFacts(runs[0].dir), ReadFacts(runs[1].dir));
+    }
     std::vector<std::string> differences;
     for (const RotorRun& run : runs) {
       const fs::path& d = run.dir;
@@ -254,6 +489,16 @@ class RunCommand : public Command {
           }
         }
         md << "\n" << Image(d, "bode.png", "Bode diagram") << "\n";
+      }
+      const RotorFacts facts = ReadFacts(d);
+      if (!facts.order_table.empty()) {
+        md << "### Order search (modes_per_plane = auto)\n\n"
+           << "Accepted: the first order whose gain-scheduled loop on the full model is stable "
+              "with margin at every verification speed. Chosen r = "
+           << facts.order << ".\n\n"
+           << "| r | γ | full-model max Re λ [1/s] | accepted | seconds | warm start | note |\n"
+              "|---|---|---|---|---|---|---|\n"
+           << facts.order_table << "\n";
       }
       const json gains = ReadJson(d / "gains.json");
       if (!gains.is_null()) {

@@ -33,6 +33,7 @@
 #include "gyrosyn/formats/gain_files.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/model/lpv_plant.h"
+#include "gyrosyn/model/modal_analysis.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/simulation/run_up.h"
 #include "gyrosyn/simulation/unbalance_response.h"
@@ -271,15 +272,29 @@ class SimulateCommand : public Command {
     WriteResponseCsv(response_csv, grid, responses, ylab, ilab);
 
     std::vector<std::string> plot_warnings;
-    PlotRunUp((dir / "runup.png").string(), runup_csv, response_csv, runs, ny, nu, &plot_warnings);
+    // Forward synchronous critical speeds of the rotor in the run-up's range (ω_forward(p) = p,
+    // model::ComputeCriticalSpeeds; the uncontrolled rotor), marked on the run-up plot.
+    std::vector<double> criticals;
+    try {
+      model::CriticalSpeedOptions co;
+      co.max_speed = p1;
+      for (const model::CriticalSpeed& c : model::ComputeCriticalSpeeds(rotor, co)) {
+        if (c.speed >= opts.p0 && c.speed <= p1) criticals.push_back(c.speed);
+      }
+    } catch (const std::exception& e) {
+      plot_warnings.push_back(std::string("critical speeds: ") + e.what());
+    }
+    PlotRunUp((dir / "runup.png").string(), runup_csv, response_csv, runs, criticals, ny, nu,
+              &plot_warnings);
     PlotResponse((dir / "unbalance_response.png").string(), response_csv, responses, ny, nu,
                  &plot_warnings);
     for (const auto& w : plot_warnings) std::cerr << "gyrosyn simulate: warning: " << w << "\n";
 
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    const json summary = Summary(table, spec, rotor_label, unbalance, opts, critical, grid, runs,
-                                 responses, wall, plot_warnings);
+    json summary = Summary(table, spec, rotor_label, unbalance, opts, critical, grid, runs,
+                           responses, wall, plot_warnings);
+    summary["critical_speeds"] = criticals;
     WriteJsonAtomic((dir / "simulation.json").string(), summary);
     if (json_) std::cout << summary.dump(2) << "\n";
     std::cout << "  wrote " << out_ << "/{runup.csv, runup.png, unbalance_response.csv, "
@@ -360,12 +375,47 @@ class SimulateCommand : public Command {
 
   static void PlotRunUp(const std::string& png, const std::string& runup_csv,
                         const std::string& response_csv, const std::vector<RunUpResult>& runs,
-                        int ny, int nu, std::vector<std::string>* warnings) {
+                        const std::vector<double>& criticals, int ny, int nu,
+                        std::vector<std::string>* warnings) {
     std::ostringstream s;
     s << "set datafile separator ','\n"
       << "set title 'Run-up: left horizontal sensor (envelope), frozen-speed amplitude dashed'\n"
       << "set xlabel 'rotor speed p (rad/s)'\nset ylabel '|y_{h1}| (µm)'\n"
       << "set grid\nset key top left\n";
+    for (double c : criticals) {  // vertical line from the bottom to the top of the graph
+      s << "set arrow from " << Fmt("%.6g", c) << ", graph 0 to " << Fmt("%.6g", c)
+        << ", graph 1 nohead dt 3 lc rgb '#555555'\n"
+        << "set label 'critical " << Fmt("%.0f", c) << " rad/s' at " << Fmt("%.6g", c)
+        << ", graph 0.97 right offset -0.5,0 tc rgb '#555555'\n";
+    }
+    // A diverged run would flatten the others: the y range then stops at 1.5 × the largest peak
+    // of the runs that completed, and the diverged run is labelled where it diverged.
+    double completed_peak = 0.0;
+    for (const RunUpResult& r : runs) {
+      if (!r.diverged) completed_peak = std::max(completed_peak, 1e6 * r.peak_displacement);
+    }
+    const bool clip =
+        completed_peak > 0.0 &&
+        std::any_of(runs.begin(), runs.end(), [](const RunUpResult& r) { return r.diverged; });
+    if (clip) s << "set yrange [0:" << Fmt("%.6g", 1.5 * completed_peak) << "]\n";
+    const char* label_colours[] = {"#1f77b4", "#d62728"};
+    for (size_t k = 0; k < runs.size(); ++k) {
+      const RunUpResult& r = runs[k];
+      const std::string name = r.controller == "gs" ? "GS" : "LQ";
+      const std::string colour = label_colours[k % 2];
+      if (r.diverged) {
+        s << "set label '" << name << " diverged at p = " << Fmt("%.3g", r.diverged_speed)
+          << " rad/s' at " << Fmt("%.6g", r.diverged_speed) << ", graph "
+          << (k == 0 ? "0.75" : "0.65") << " offset 1,0 tc rgb '" << colour << "'\n";
+        continue;
+      }
+      const double y = 1e6 * r.peak_displacement;
+      if (!(y > 0.0) || !std::isfinite(y)) continue;
+      s << "set label '" << name << " peak " << Fmt("%.3g", y) << " µm at "
+        << Fmt("%.0f", r.peak_speed) << " rad/s' at " << Fmt("%.6g", r.peak_speed) << ", "
+        << Fmt("%.6g", y) << " point pt 7 ps 1 lc rgb '" << colour << "' offset 1,"
+        << (k == 0 ? "0.8" : "-0.8") << " tc rgb '" << colour << "'\n";
+    }
     const int per_run = 2 * ny + nu;
     const int per_resp = ny + nu + 2;
     std::vector<std::string> parts;
@@ -434,7 +484,8 @@ class SimulateCommand : public Command {
 
   // simulation.json schema:
   //   gains, rotor.{name, path}, unbalance.{magnitude, phase}, p0, p1, acceleration,
-  //   current_limit, first_critical_speed, window.{lo, hi},
+  //   current_limit, first_critical_speed, window.{lo, hi}, critical_speeds[] (forward
+  //   synchronous critical speeds of the uncontrolled rotor in [p0, p1], rad/s),
   //   controllers.<gs|lq>.{diverged, diverged_time, diverged_speed, message, peak_displacement,
   //     peak_speed, peak_time, window_peak_displacement, window_peak_speed, peak_sensor[],
   //     peak_current, peak_current_speed, saturated, saturated_steps, saturated_seconds,

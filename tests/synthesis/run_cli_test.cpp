@@ -41,6 +41,18 @@ TEST(RunCli, DefaultPipelineProducesEveryLinkedFile) {
   EXPECT_NE(md.find("## MBC500 stand-in"), std::string::npos);
   EXPECT_NE(md.find("## Heavy-disk rotor"), std::string::npos);
   EXPECT_NE(md.find("1042.00"), std::string::npos);  // Table 1 reproduced
+  // The claims table opens the report, one verdict per claim.
+  const size_t claims = md.find("## The paper's claims");
+  ASSERT_NE(claims, std::string::npos);
+  EXPECT_LT(claims, md.find("## MBC500 stand-in"));
+  for (const char* claim : {"| Table 1:", "| Fig. 3:", "| Fig. 4:", "| Fig. 5:"}) {
+    const size_t row = md.find(claim, claims);
+    ASSERT_NE(row, std::string::npos) << claim;
+    const std::string line = md.substr(row, md.find('\n', row) - row);
+    EXPECT_TRUE(line.find("reproduced") != std::string::npos ||
+                line.find("not run") != std::string::npos)
+        << line;
+  }
   // Every image link resolves to a file.
   const std::regex link(R"(!\[[^\]]*\]\(([^)]+)\))");
   int links = 0;
@@ -50,10 +62,14 @@ TEST(RunCli, DefaultPipelineProducesEveryLinkedFile) {
     EXPECT_TRUE(fs::exists(out / (*it)[1].str())) << (*it)[1].str();
   }
   EXPECT_GE(links, 6);
-  for (const char* rotor : {"mbc500", "mbc500_heavy"}) {
-    for (const char* f : {"model.json", "reduction.json", "gains.json", "simulation.json"}) {
-      EXPECT_TRUE(fs::exists(out / rotor / f)) << rotor << "/" << f;
-    }
+  for (const char* f : {"model.json", "reduction.json", "gains.json", "simulation.json"}) {
+    EXPECT_TRUE(fs::exists(out / "mbc500" / f)) << f;
+  }
+  // The heavy-disk rotor's order search may find no stable order on a grid of 3 (synth exits 1,
+  // later steps skipped); the report then says so.
+  EXPECT_TRUE(fs::exists(out / "mbc500_heavy" / "model.json"));
+  if (!fs::exists(out / "mbc500_heavy" / "gains.json")) {
+    EXPECT_NE(md.find("Step `synth` failed"), std::string::npos);
   }
   // γ in the report is the one in gains.json.
   std::ifstream gains(out / "mbc500" / "gains.json");
@@ -62,6 +78,10 @@ TEST(RunCli, DefaultPipelineProducesEveryLinkedFile) {
   std::snprintf(buf, sizeof buf, "%.8g", g["gamma"].get<double>());
   EXPECT_NE(md.find(buf), std::string::npos) << buf;
   EXPECT_EQ(g["grid"].size(), 3u);
+  // The MBC500 order comes from the automatic search, which starts at the paper's r = 3.
+  ASSERT_TRUE(g.contains("order_selection"));
+  EXPECT_EQ(g["order_selection"][0]["modes_per_plane"], 3);
+  EXPECT_EQ(g["order_selection"].back()["modes_per_plane"], g["modes_per_plane"]);
 }
 
 TEST(RunCli, BadJobFileIsAUsageError) {
