@@ -533,8 +533,9 @@ class RunCommand : public Command {
           differences.push_back(run.name + ": GS controller unstable on the full model");
         }
         if (!lq_stable) {
-          differences.push_back(run.name +
-                                ": conventional LQ controller unstable on the full model");
+          differences.push_back(
+              run.name + ": conventional LQ controller unstable on the full model" +
+              (run.name == "mbc500_heavy" ? " (what the paper's Fig. 5 claims)" : ""));
         }
       }
       const json sim = ReadJson(d / "simulation.json");
