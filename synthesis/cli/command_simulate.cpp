@@ -1,5 +1,5 @@
 // gyrosyn simulate: run-up simulation of the FULL model with the GS and/or conventional LQ
-// controller of a gain table, plus the frozen-speed unbalance response (SPEC §2.6, §6).
+// controller of a gain table, plus the frozen-speed unbalance response (docs/synthesis.md).
 //
 // Writes (atomically) to --out DIR:
 //   runup.csv              t, p, then per controller c ∈ {gs, lq}: c_y_h1… c_y_v…, c_i_h1… c_i_v…

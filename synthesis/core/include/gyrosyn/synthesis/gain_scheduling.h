@@ -1,4 +1,4 @@
-// Gain-scheduled LQ synthesis from parameter-dependent LMIs (SPEC §5).
+// Gain-scheduled LQ synthesis from parameter-dependent LMIs (docs/synthesis.md).
 //
 // Normalised speed θ = p / pmax ∈ [0, 1]; X(θ) = X0 + θ XP, Y(θ) = Y0 + θ YP, K(θ) = Y X⁻¹,
 // u = K x. For every grid θ_k and rate vertex θ̇ ∈ {−ν/pmax, +ν/pmax}:
@@ -41,7 +41,7 @@ std::vector<std::string> GammaModeNames();
 /// Largest synthesis grid (a bound on the work of one design: two LMI blocks per point).
 inline constexpr int kMaxGridPoints = 2001;
 
-/// Physical weights (SPEC §5, §6); defaults of SPEC §9.
+/// Physical weights (docs/synthesis.md); defaults in docs/formats.md (job keys).
 struct Weights {
   double displacement_ref = 1e-4;  ///< y_ref, m
   double velocity_ref = 0.1;       ///< v_ref, m/s

@@ -1,4 +1,4 @@
-// Gain tables (SPEC §6, §8): the scheduled controller u = K(p) x̂,
+// Gain tables (docs/synthesis.md): the scheduled controller u = K(p) x̂,
 // x̂' = A(p) x̂ + B u + L(p) (y − C x̂), stored at speeds p_k with K, L interpolated linearly in p
 // between rows (exact at the rows, clamped outside [p_0, p_N]). All matrices are in the
 // coordinates of the reduced plant `plant` (plant coordinates, not the solver's scaled ones).
@@ -28,7 +28,7 @@ struct SolverSummary {
   int total_iterations = 0;
 };
 
-/// What verification found (SPEC §6); filled from VerificationReport::Summary().
+/// What verification found (docs/synthesis.md); filled from VerificationReport::Summary().
 struct VerificationSummary {
   double lmi_min_eig = 0.0;       ///< min over the dense grid of both LMIs' minimum eigenvalue
   double reduced_max_real = 0.0;  ///< max real closed-loop eigenvalue, reduced plant, s⁻¹
@@ -44,7 +44,8 @@ struct VerificationSummary {
   std::string verdict;          ///< VerificationReport::verdict(): passed | not_certified | failed
 };
 
-/// The conventional controller (SPEC §6): LTI, designed at p, observer model frozen at A(p).
+/// The conventional controller (docs/synthesis.md): LTI, designed at p, observer model frozen at
+/// A(p).
 struct LqController {
   double p = 0.0;
   Eigen::MatrixXd K;  ///< (nu×n)

@@ -1,7 +1,7 @@
-// Frozen-speed LQ designs on an LPV plant (SPEC §5 lower bound, §6 observer and conventional
-// controller). All Riccati equations are solved by model::SolveCare (SLICOT), in the plant's
-// modal-scaled coordinates x̃ = T x (LpvPlant::state_scale) and mapped back: P = T P̃ T,
-// K = K̃ T, S = T⁻¹ S̃ T⁻¹, L = T⁻¹ L̃. Results are in plant coordinates.
+// Frozen-speed LQ designs on an LPV plant (docs/synthesis.md: lower bound, observer and
+// conventional controller). All Riccati equations are solved by model::SolveCare (SLICOT), in the
+// plant's modal-scaled coordinates x̃ = T x (LpvPlant::state_scale) and mapped back: P = T P̃ T, K =
+// K̃ T, S = T⁻¹ S̃ T⁻¹, L = T⁻¹ L̃. Results are in plant coordinates.
 //
 //   regulator: Aᵀ P + P A − P B R⁻¹ Bᵀ P + Q = 0,  Q = Qhᵀ Qh,  K = −R⁻¹ Bᵀ P  (u = K x)
 //   filter:    A S + S Aᵀ − S Cᵀ V⁻¹ C S + W = 0,  W = B_w B_wᵀ (B_w = B / ki),  V = σ_y² I,
@@ -21,11 +21,11 @@
 
 namespace gyrosyn::synthesis {
 
-/// Qh = [C / y_ref; Cv / v_ref]  ((2·ny)×n), SPEC §5.
+/// Qh = [C / y_ref; Cv / v_ref]  ((2·ny)×n), docs/synthesis.md.
 Eigen::MatrixXd StateWeight(const model::LpvPlant& plant, const Weights& weights);
 /// R = I / i_ref²  (nu×nu).
 Eigen::MatrixXd InputWeight(const model::LpvPlant& plant, const Weights& weights);
-/// B_w of SPEC §5 in plant coordinates: B / ki (physical, n×nu) or I (paper, n×n).
+/// B_w of docs/synthesis.md in plant coordinates: B / ki (physical, n×nu) or I (paper, n×n).
 Eigen::MatrixXd DisturbanceInput(const model::LpvPlant& plant, GammaMode mode);
 
 struct LqrDesign {
@@ -35,7 +35,7 @@ struct LqrDesign {
   Eigen::MatrixXd P;  ///< (n×n) stabilising Riccati solution
   Eigen::MatrixXd K;  ///< (nu×n), u = K x
 };
-/// LQR at frozen speed p with the SPEC §5 weights.
+/// LQR at frozen speed p with the docs/synthesis.md weights.
 LqrDesign DesignLqr(const model::LpvPlant& plant, const Weights& weights, double p);
 
 struct ObserverDesign {
@@ -45,11 +45,11 @@ struct ObserverDesign {
   Eigen::MatrixXd S;  ///< (n×n) filter Riccati solution (error covariance)
   Eigen::MatrixXd L;  ///< (n×ny)
 };
-/// Kalman-filter observer gain at frozen speed p (SPEC §6, eq. 21).
+/// Kalman-filter observer gain at frozen speed p (docs/synthesis.md, eq. 21).
 ObserverDesign DesignObserver(const model::LpvPlant& plant, const Weights& weights, double p);
 
-/// γ_lb = max_k trace(B_wᵀ P_k B_w) over `speeds` (SPEC §5): for frozen speeds no controller
-/// of the LMI family can do better, so γ ≥ γ_lb.
+/// γ_lb = max_k trace(B_wᵀ P_k B_w) over `speeds` (docs/synthesis.md): for frozen speeds no
+/// controller of the LMI family can do better, so γ ≥ γ_lb.
 struct LqrLowerBound {
   Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
   bool ok() const { return status.ok(); }
