@@ -1,4 +1,4 @@
-// Gain-scheduled LQ synthesis from parameter-dependent LMIs (SPEC §5).
+// Gain-scheduled LQ synthesis from parameter-dependent LMIs (docs/synthesis.md).
 //
 // Normalised speed θ = p / pmax ∈ [0, 1]; X(θ) = X0 + θ XP, Y(θ) = Y0 + θ YP, K(θ) = Y X⁻¹,
 // u = K x. For every grid θ_k and rate vertex θ̇ ∈ {−ν/pmax, +ν/pmax}:
@@ -41,7 +41,7 @@ std::vector<std::string> GammaModeNames();
 /// Largest synthesis grid (a bound on the work of one design: two LMI blocks per point).
 inline constexpr int kMaxGridPoints = 2001;
 
-/// Physical weights (SPEC §5, §6); defaults of SPEC §9.
+/// Physical weights (docs/synthesis.md); defaults in docs/formats.md (job keys).
 struct Weights {
   double displacement_ref = 1e-4;  ///< y_ref, m
   double velocity_ref = 0.1;       ///< v_ref, m/s
@@ -61,13 +61,17 @@ struct SynthesisOptions {
   std::string solver = "ipopt";
   /// Extra synthesis speeds (rad/s) beyond the uniform grid (used by --certify refinement).
   std::vector<double> extra_speeds;
+  /// Design speed of the conventional LQ baseline (state feedback and observer at one fixed
+  /// speed, lq.h), rad/s; finite ≥ 0 here, ≤ p_max checked where the rotor is known.
+  double lq_speed = 1042.0;
   /// Run control, not part of the problem: called once per solver iteration (phase, iteration,
   /// objective, gap) and polled for cancellation (status kCancelled). Passed to the SDP solver.
   std::function<void(const solvers::SdpProgress&)> progress;
   const std::atomic<bool>* cancel = nullptr;
   /// Broken rules, fields named by their job keys: "synthesis.grid_points" (2 … kMaxGridPoints),
   /// "synthesis.rate" (finite ≥ 0), "weights.*" (finite > 0), "synthesis.solver" (a registered
-  /// solver), "synthesis.extra_speeds" (finite ≥ 0). Empty = valid.
+  /// solver), "synthesis.extra_speeds" (finite ≥ 0), "synthesis.lq_speed" (finite ≥ 0). Empty =
+  /// valid.
   std::vector<FieldError> Check() const;
   /// Throws std::invalid_argument with the first broken rule of Check().
   void Validate() const;
