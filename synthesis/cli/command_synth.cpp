@@ -18,7 +18,8 @@ class SynthCommand : public Command {
     flags_.AddJobFile(sub).AddKeys(
         sub, {"rotor", "reduction.modes_per_plane", "reduction.method", "synthesis.grid_points",
               "synthesis.rate", "synthesis.lyapunov", "synthesis.gamma_mode", "synthesis.solver",
-              "synthesis.certify"});
+              "synthesis.certify", "synthesis.sample_time", "verification.perturb_ki",
+              "verification.perturb_kx"});
     sub.add_option("--export-sdpa", export_sdpa_, "Also write the LMIs as SDPA sparse (.dat-s)");
     sub.add_option("--certify-rounds", certify_rounds_, "Refinement rounds for --certify")
         ->check(CLI::Range(1, 50));
@@ -46,7 +47,7 @@ class SynthCommand : public Command {
     for (const std::string& warning : WriteSynthesisJobFiles(outcome, out_)) {
       std::cerr << "gyrosyn synth: warning: " << warning << "\n";
     }
-    std::cout << "  wrote " << out_ << "/gains.{json,mat,csv,h}, verification.png\n";
+    std::cout << "  wrote " << out_ << "/gains.{json,mat,csv,h}, verification.png, iso14839.png\n";
     if (require_stable_ && !outcome.verification.full_stable) {
       std::cerr << "gyrosyn synth: failed: full-model closed loop unstable (--require-stable)\n";
       return kExitFailed;

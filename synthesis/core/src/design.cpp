@@ -37,6 +37,7 @@ std::string DesignOutcome::Summary() const {
   }
   if (certify_message != "off") out << "  certify: " << certify_message << "\n";
   out << verification.Report();
+  out << DeploymentReport(table);
   return out.str();
 }
 
@@ -47,6 +48,7 @@ std::vector<FieldError> DesignSettings::Check() const {
                       "must be an integer ≥ 1, got " + std::to_string(reduction.modes_per_plane)});
   }
   for (FieldError& e : synthesis.Check()) errors.push_back(std::move(e));
+  for (FieldError& e : deployment.Check()) errors.push_back(std::move(e));
   return errors;
 }
 
@@ -190,6 +192,15 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   table.verification.certify = out.certify_message;
   table.lq.full_max_real = out.verification.lq_full_max_real;
   table.lq.full_stable = out.verification.lq_full_stable;
+  // --- deployment checks: ISO 14839-3, sampled data, bearing constants (always) ---
+  log("deployment checks: ISO 14839-3" +
+      std::string(settings.deployment.sample_time ? ", sampled loop" : "") +
+      (settings.deployment.perturb_ki > 0 || settings.deployment.perturb_kx > 0
+           ? ", bearing-constant box"
+           : ""));
+  if (!RunDeploymentChecks(settings.deployment, rotor, out.full, &table, options.cancel)) {
+    return stop();
+  }
   out.status = Status::Ok();
   return out;
 }

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gyrosyn/formats/deployment_files.h"
 #include "gyrosyn/formats/json_input.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/formats/plant_files.h"
@@ -124,6 +125,7 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                             {"Y0", MatrixToJson(t.solution.Y0)},
                             {"YP", MatrixToJson(t.solution.YP)},
                             {"Z", MatrixToJson(t.solution.Z)}};
+  AddDeploymentJson(t, &j);
   return j;
 }
 
@@ -217,6 +219,7 @@ GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source) 
   if (t.solution.X0.size() == 0) Fail(source, "lyapunov_solution.X0", "missing or empty");
 
   t.Validate(source);
+  ReadDeploymentJson(j, source, &t);
   return t;
 }
 
@@ -313,8 +316,9 @@ static inline void gyrosyn_controller(double p, const double xh[GYROSYN_N],
   }
 }
 
-#endif /* GYROSYN_GAINS_H_ */
 )";
+  h << DiscreteControllerCText(t);
+  h << "\n#endif /* GYROSYN_GAINS_H_ */\n";
   return h.str();
 }
 
@@ -337,6 +341,7 @@ void WriteGainFiles(const GainTable& t, const std::string& dir) {
       csv_header.push_back("L_" + std::to_string(r) + "_" + std::to_string(c));
   }
   std::vector<std::vector<double>> rows;
+  std::map<std::string, Eigen::MatrixXd> sampled_mat;
   Eigen::MatrixXd k_all(npts, nu * n), l_all(npts, n * ny), speeds(npts, 1);
   for (int k = 0; k < npts; ++k) {
     k_all.row(k) = RowMajorRow(t.K[k]);
@@ -346,6 +351,26 @@ void WriteGainFiles(const GainTable& t, const std::string& dir) {
     for (Eigen::Index c = 0; c < k_all.cols(); ++c) row.push_back(k_all(k, c));
     for (Eigen::Index c = 0; c < l_all.cols(); ++c) row.push_back(l_all(k, c));
     rows.push_back(std::move(row));
+  }
+  // The discrete tables (synth --sample-time) as further columns / variables.
+  const DiscreteController& d = t.sampled.gs;
+  if (!t.sampled.empty()) {
+    const std::pair<const char*, const std::vector<Eigen::MatrixXd>*> parts[] = {
+        {"Phi", &d.Phi}, {"Gamma", &d.Gamma}, {"Ld", &d.Ld}};
+    for (const auto& [name, list] : parts) {
+      const Eigen::MatrixXd& m0 = list->front();
+      for (int r = 0; r < m0.rows(); ++r) {
+        for (int c = 0; c < m0.cols(); ++c)
+          csv_header.push_back(std::string(name) + "_" + std::to_string(r) + "_" +
+                               std::to_string(c));
+      }
+      Eigen::MatrixXd all(npts, m0.size());
+      for (int k = 0; k < npts; ++k) {
+        all.row(k) = RowMajorRow((*list)[k]);
+        for (Eigen::Index c = 0; c < all.cols(); ++c) rows[k].push_back(all(k, c));
+      }
+      sampled_mat[std::string("d_") + name] = all;
+    }
   }
   std::map<std::string, Eigen::MatrixXd> mat = {
       {"speeds", speeds},
@@ -362,6 +387,15 @@ void WriteGainFiles(const GainTable& t, const std::string& dir) {
   if (t.plant.Cv.size() != 0) mat["Cv"] = t.plant.Cv;
   if (t.lq.K.size() != 0) mat["lq_K"] = t.lq.K;
   if (t.lq.L.size() != 0) mat["lq_L"] = t.lq.L;
+  if (!t.sampled.empty()) {
+    for (auto& [name, m] : sampled_mat) mat[name] = m;
+    mat["sample_time"] = Eigen::MatrixXd::Constant(1, 1, d.sample_time);
+    if (!t.sampled.lq.empty()) {
+      mat["lq_d_Phi"] = t.sampled.lq.Phi.front();
+      mat["lq_d_Gamma"] = t.sampled.lq.Gamma.front();
+      mat["lq_d_Ld"] = t.sampled.lq.Ld.front();
+    }
+  }
 
   const fs::path base(dir);
   WriteMatFile((base / "gains.mat").string(), mat);

@@ -296,6 +296,25 @@ std::vector<Key> BuildKeys() {
                     job->design.certify = GetBool(v, w);
                   },
                   [](const JobSpec& job) { return json(job.design.certify); }});
+  keys.push_back({{"synthesis.sample_time", "--sample-time",
+                   "DSP sample time Ts, s (0 < Ts ≤ 0.1): discrete controllers with a one-sample "
+                   "delay, sampled-loop verification (default none = continuous only)"},
+                  KeyType::kNumber,
+                  [](const json& v, const std::string& w, JobSpec* job) {
+                    job->design.deployment.sample_time = GetNumber(v, w);
+                  },
+                  [](const JobSpec& job) {
+                    const auto& ts = job.design.deployment.sample_time;
+                    return ts ? json(*ts) : json();
+                  }});
+  keys.push_back(NumberKey("verification.perturb_ki", "--perturb-ki",
+                           "Relative spread ±δ of the AMB current gain ki checked (0 … 0.9, "
+                           "default 0.1)",
+                           [](J job) -> double& { return job->design.deployment.perturb_ki; }));
+  keys.push_back(NumberKey("verification.perturb_kx", "--perturb-kx",
+                           "Relative spread ±δ of the AMB negative stiffness kx checked (0 … 0.9, "
+                           "default 0.2)",
+                           [](J job) -> double& { return job->design.deployment.perturb_kx; }));
   keys.push_back(NumberKey("simulation.acceleration", "--accel",
                            "Run-up acceleration α, rad/s² (> 0, default 26.1)",
                            [](J job) -> double& { return job->simulation.acceleration; }));

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "gyrosyn/formats/deployment_files.h"
 #include "gyrosyn/formats/gain_files.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/formats/verification_files.h"
@@ -47,6 +48,10 @@ std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outco
   if (!PlotVerification(outcome.verification, outcome.table.speeds, dir + "/verification.png",
                         &plot_error)) {
     warnings.push_back("verification.png: " + plot_error);
+  }
+  if (outcome.table.iso_gs.checked &&
+      !PlotIsoMargins(outcome.table, outcome.full, dir + "/iso14839.png", &plot_error)) {
+    warnings.push_back("iso14839.png: " + plot_error);
   }
   return warnings;
 }

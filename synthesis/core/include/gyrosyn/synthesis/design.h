@@ -18,6 +18,7 @@
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/solvers/sdp_solver.h"
+#include "gyrosyn/synthesis/deployment.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
 #include "gyrosyn/synthesis/gain_table.h"
 #include "gyrosyn/synthesis/lq.h"
@@ -37,6 +38,9 @@ struct DesignSettings {
   ReductionSettings reduction;
   SynthesisOptions synthesis;
   bool certify = false;
+  /// Sample time and bearing-constant box of the deployment checks
+  /// (gyrosyn/synthesis/deployment.h).
+  DeploymentSettings deployment;
   /// Broken rules, fields named by their job keys ("reduction.modes_per_plane", "synthesis.*",
   /// "weights.*"); empty = valid.
   std::vector<FieldError> Check() const;

@@ -12,7 +12,10 @@
 #include <Eigen/Dense>
 
 #include "gyrosyn/model/lpv_plant.h"
+#include "gyrosyn/synthesis/bearing_perturbation.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
+#include "gyrosyn/synthesis/iso14839.h"
+#include "gyrosyn/synthesis/sampled_data.h"
 
 namespace gyrosyn::synthesis {
 
@@ -53,6 +56,23 @@ struct LqController {
   bool full_stable = false;
 };
 
+/// The sampled loop of one discrete controller on the full model (gyrosyn/synthesis/deployment.h).
+struct SampledCheck {
+  bool checked = false;
+  double sample_time = 0.0;             ///< s
+  bool stable = false;                  ///< every closed-loop eigenvalue inside the unit circle
+  double max_abs_eig = 0.0;             ///< max over speeds of the spectral radius
+  std::vector<double> unstable_speeds;  ///< rad/s
+  IsoMargin iso;                        ///< ISO 14839-3 margin of the sampled loop
+};
+/// `synth --sample-time Ts`: the discrete controllers and their sampled-loop verification.
+struct SampledDesign {
+  DiscreteController gs;  ///< on the table speeds (empty = no sample time)
+  DiscreteController lq;  ///< one row at lq.p
+  SampledCheck gs_check, lq_check;
+  bool empty() const { return gs.empty(); }
+};
+
 struct GainTable {
   std::vector<double> speeds;      ///< p_k, rad/s, strictly ascending
   std::vector<Eigen::MatrixXd> K;  ///< K(p_k), (nu×n)
@@ -68,6 +88,10 @@ struct GainTable {
   SolverSummary solver;
   LqController lq;
   VerificationSummary verification;
+  /// ISO 14839-3 margins of the continuous loops on the full model (checked = false: not run).
+  IsoMargin iso_gs, iso_lq;
+  SampledDesign sampled;             ///< empty unless a sample time was given
+  PerturbationSummary perturbation;  ///< bearing-constant box (checked = false: not run)
 
   int states() const { return plant.states(); }
   int inputs() const { return plant.inputs(); }

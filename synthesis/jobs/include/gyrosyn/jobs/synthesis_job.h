@@ -31,7 +31,8 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& 
 
 /// The result files of a successful job in `dir`: gains.{json,mat,csv,h} (atomically; throws
 /// std::runtime_error on I/O errors) and verification.png (a plot: when gnuplot fails the reason
-/// is returned as a warning, the numbers are written regardless). Returns the warnings.
+/// is returned as a warning, the numbers are written regardless) and iso14839.png (the same).
+/// Returns the warnings.
 std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outcome,
                                                 const std::string& dir);
 

@@ -1,0 +1,89 @@
+// The deployment checks of a gain table on the FULL model (docs/synthesis.md): ISO 14839-3
+// margins of the continuous loops, the sampled-data controllers and their sampled loops, the
+// largest safe sample time, and the bearing-constant box. For the gain-scheduled controller
+// (K(p), L(p) interpolated, observer model at p) and the conventional LQ controller (LTI at lq.p).
+//
+// Formulas: gyrosyn/synthesis/iso14839.h (sensitivity, zones), sampled_data.h (ZOH, one-sample
+// delay), bearing_perturbation.h (ki, kx box).
+#pragma once
+
+#include <atomic>
+#include <optional>
+#include <vector>
+
+#include "gyrosyn/model/lpv_plant.h"
+#include "gyrosyn/model/rotor.h"
+#include "gyrosyn/synthesis/gain_scheduling.h"
+#include "gyrosyn/synthesis/gain_table.h"
+
+namespace gyrosyn::synthesis {
+
+/// Job keys synthesis.sample_time, verification.perturb_ki, verification.perturb_kx.
+struct DeploymentSettings {
+  std::optional<double> sample_time;  ///< Ts, s (0 < Ts ≤ 0.1); unset = continuous only
+  double perturb_ki = 0.10;           ///< δ_ki in [0, 0.9]; 0 and δ_kx = 0: no box
+  double perturb_kx = 0.20;           ///< δ_kx in [0, 0.9]
+  std::vector<FieldError> Check() const;
+};
+
+enum class ControllerKind { kGainScheduled, kLq };
+
+/// ISO margin of the continuous loop of `kind` on `full` at `speeds`. Stops early (checked =
+/// false) when `cancel` is raised.
+IsoMargin ContinuousIsoMargin(const GainTable& table, const model::LpvPlant& full,
+                              ControllerKind kind, const std::vector<double>& speeds,
+                              const std::atomic<bool>* cancel = nullptr);
+
+/// Max real closed-loop eigenvalue of `kind` on `full` over `speeds` (and the ISO margin).
+struct ContinuousCheck {
+  double max_real = 0.0;
+  bool stable = false;
+  IsoMargin iso;
+};
+ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
+                                    ControllerKind kind, const std::vector<double>& speeds,
+                                    const std::atomic<bool>* cancel = nullptr);
+
+/// The discrete controllers at Ts (GS on the table speeds, LQ at lq.p); checks left unrun.
+SampledDesign DiscretiseGainTable(const GainTable& table, double Ts);
+
+/// The sampled loop of `controller` on `full` (ZOH at the controller's Ts) at `speeds`;
+/// `scheduled` = the controller follows p (GS), else it stays at its one speed (LQ).
+SampledCheck CheckSampledLoop(const DiscreteController& controller, bool scheduled,
+                              const model::LpvPlant& full, const std::vector<double>& speeds,
+                              const std::atomic<bool>* cancel = nullptr);
+
+/// The largest Ts at which the sampled GS loop is stable with an ISO zone no worse than
+/// `max_zone` at every speed: from 100 µs, doubled or halved until bracketed (1 µs … 0.1 s),
+/// then bisected in log Ts until hi/lo < 1 + rel_tol; `sample_time` is the last passing value.
+struct MaxSampleTime {
+  bool found = false;        ///< false: even 1 µs fails, or (bounded) 0.1 s still passes
+  double sample_time = 0.0;  ///< s
+  double failing = 0.0;      ///< s, the smallest failing value tried (0 when none)
+  IsoZone max_zone = IsoZone::kB;
+  SampledCheck at_limit;  ///< the check at sample_time
+  int evaluations = 0;
+  std::string message;
+};
+MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& full,
+                                const std::vector<double>& speeds, IsoZone max_zone,
+                                double rel_tol = 0.01);
+
+/// Both controllers on the full model of `rotor` with the bearing constants at the nominal
+/// point and the four corners (±ki, ±kx) of the box, at `speeds`. `nominal` (may be null): the
+/// nominal point already computed on the same speeds.
+PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
+                                    double ki, double kx, const std::vector<double>& speeds,
+                                    const std::atomic<bool>* cancel = nullptr,
+                                    const PerturbationCorner* nominal = nullptr);
+
+/// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
+/// perturbation), on the dense verification speeds. Returns false when cancelled.
+bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorModel& rotor,
+                         const model::LpvPlant& full, GainTable* table,
+                         const std::atomic<bool>* cancel = nullptr);
+
+/// Human-readable summary of the table's deployment results (empty when none were run).
+std::string DeploymentReport(const GainTable& table);
+
+}  // namespace gyrosyn::synthesis

@@ -1,0 +1,347 @@
+#include "gyrosyn/synthesis/deployment.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "gyrosyn/model/state_space.h"
+#include "gyrosyn/synthesis/verification.h"
+
+namespace gyrosyn::synthesis {
+namespace {
+
+bool Cancelled(const std::atomic<bool>* cancel) { return cancel != nullptr && cancel->load(); }
+
+std::string Fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+Eigen::MatrixXd ContinuousLoopMatrix(const GainTable& table, const model::LpvPlant& full,
+                                     ControllerKind kind, double p, Eigen::MatrixXd* K) {
+  if (kind == ControllerKind::kGainScheduled) {
+    *K = table.GainAt(p);
+    return ObserverClosedLoop(full, p, table.plant, p, *K, table.ObserverGainAt(p));
+  }
+  *K = table.lq.K;
+  return ObserverClosedLoop(full, p, table.plant, table.lq.p, table.lq.K, table.lq.L);
+}
+
+bool Passes(const SampledCheck& c, IsoZone max_zone) {
+  return c.checked && c.stable && static_cast<int>(c.iso.zone) <= static_cast<int>(max_zone);
+}
+
+std::string MarginLine(const char* label, const IsoMargin& m, int inputs) {
+  if (!m.checked) return "";
+  std::ostringstream s;
+  s << "  " << label << "peak |S| = " << Fmt("%.4g", m.peak) << " ("
+    << Fmt("%.2f", 20.0 * std::log10(m.peak)) << " dB), zone " << ToString(m.zone)
+    << ", worst at p = " << Fmt("%.6g", m.worst_speed) << " rad/s, axis "
+    << AxisName(m.worst_axis, inputs) << ", ω = " << Fmt("%.6g", m.worst_frequency) << " rad/s\n";
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<FieldError> DeploymentSettings::Check() const {
+  std::vector<FieldError> errors;
+  if (sample_time && !(*sample_time > 0.0 && *sample_time <= 0.1)) {
+    errors.push_back({"synthesis.sample_time",
+                      "must be a number in (0, 0.1] s, got " + Fmt("%.17g", *sample_time)});
+  }
+  if (!(perturb_ki >= 0.0 && perturb_ki <= 0.9)) {
+    errors.push_back({"verification.perturb_ki",
+                      "must be a fraction in [0, 0.9], got " + Fmt("%.17g", perturb_ki)});
+  }
+  if (!(perturb_kx >= 0.0 && perturb_kx <= 0.9)) {
+    errors.push_back({"verification.perturb_kx",
+                      "must be a fraction in [0, 0.9], got " + Fmt("%.17g", perturb_kx)});
+  }
+  return errors;
+}
+
+ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
+                                    ControllerKind kind, const std::vector<double>& speeds,
+                                    const std::atomic<bool>* cancel) {
+  ContinuousCheck out;
+  out.max_real = -std::numeric_limits<double>::infinity();
+  for (double p : speeds) {
+    if (Cancelled(cancel)) {
+      out.iso.checked = false;
+      return out;
+    }
+    Eigen::MatrixXd K;
+    const Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, kind, p, &K);
+    const SensitivityPeaks peaks = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K));
+    out.max_real = std::max(out.max_real, peaks.pole_bound);
+    out.iso.Add(p, peaks);
+  }
+  out.stable = out.max_real < 0.0;
+  return out;
+}
+
+IsoMargin ContinuousIsoMargin(const GainTable& table, const model::LpvPlant& full,
+                              ControllerKind kind, const std::vector<double>& speeds,
+                              const std::atomic<bool>* cancel) {
+  return CheckContinuousLoop(table, full, kind, speeds, cancel).iso;
+}
+
+SampledDesign DiscretiseGainTable(const GainTable& table, double Ts) {
+  SampledDesign out;
+  ContinuousObserverTable gs;
+  gs.speeds = table.speeds;
+  for (size_t k = 0; k < table.speeds.size(); ++k) gs.A.push_back(table.plant.A(table.speeds[k]));
+  gs.K = table.K;
+  gs.L = table.L;
+  gs.B = table.plant.B;
+  gs.C = table.plant.C;
+  out.gs = DiscretiseObserverController(gs, Ts);
+  if (table.lq.K.size() != 0) {
+    ContinuousObserverTable lq;
+    lq.speeds = {table.lq.p};
+    lq.A = {table.plant.A(table.lq.p)};
+    lq.K = {table.lq.K};
+    lq.L = {table.lq.L};
+    lq.B = table.plant.B;
+    lq.C = table.plant.C;
+    out.lq = DiscretiseObserverController(lq, Ts);
+  }
+  return out;
+}
+
+SampledCheck CheckSampledLoop(const DiscreteController& controller, bool scheduled,
+                              const model::LpvPlant& full, const std::vector<double>& speeds,
+                              const std::atomic<bool>* cancel) {
+  SampledCheck out;
+  out.sample_time = controller.sample_time;
+  out.max_abs_eig = 0.0;
+  for (double p : speeds) {
+    if (Cancelled(cancel)) return SampledCheck{};
+    const ZohDiscretisation truth = ZohDiscretise(full.A(p), full.B, controller.sample_time);
+    const SensitivityLoop loop = SampledSensitivityLoop(truth, full.C, controller,
+                                                        scheduled ? p : controller.speeds.front());
+    const SensitivityPeaks peaks = SensitivityPeak(loop);
+    out.max_abs_eig = std::max(out.max_abs_eig, peaks.pole_bound);
+    if (!peaks.stable) out.unstable_speeds.push_back(p);
+    out.iso.Add(p, peaks);
+  }
+  out.stable = out.unstable_speeds.empty();
+  out.checked = true;
+  return out;
+}
+
+MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& full,
+                                const std::vector<double>& speeds, IsoZone max_zone,
+                                double rel_tol) {
+  MaxSampleTime out;
+  out.max_zone = max_zone;
+  constexpr double kMin = 1e-6, kMax = 0.1;
+  auto check = [&](double Ts) {
+    ++out.evaluations;
+    return CheckSampledLoop(DiscretiseGainTable(table, Ts).gs, true, full, speeds);
+  };
+  double lo = 0.0, hi = 0.0;
+  SampledCheck at_lo;
+  double Ts = 1e-4;
+  SampledCheck c = check(Ts);
+  if (Passes(c, max_zone)) {
+    lo = Ts;
+    at_lo = c;
+    while (hi == 0.0) {
+      if (lo >= kMax) {
+        out.found = false;
+        out.sample_time = lo;
+        out.at_limit = at_lo;
+        out.message = "still stable in zone " + ToString(max_zone) + " at the bound 0.1 s";
+        return out;
+      }
+      Ts = std::min(2.0 * lo, kMax);
+      c = check(Ts);
+      if (Passes(c, max_zone)) {
+        lo = Ts;
+        at_lo = c;
+      } else {
+        hi = Ts;
+      }
+    }
+  } else {
+    hi = Ts;
+    while (lo == 0.0) {
+      Ts = hi / 2.0;
+      if (Ts < kMin) {
+        out.found = false;
+        out.failing = hi;
+        out.message =
+            "not stable in zone " + ToString(max_zone) + " even at " + Fmt("%g", hi) + " s";
+        return out;
+      }
+      c = check(Ts);
+      if (Passes(c, max_zone)) {
+        lo = Ts;
+        at_lo = c;
+      } else {
+        hi = Ts;
+      }
+    }
+  }
+  while (hi / lo > 1.0 + rel_tol) {
+    Ts = std::sqrt(lo * hi);
+    c = check(Ts);
+    if (Passes(c, max_zone)) {
+      lo = Ts;
+      at_lo = c;
+    } else {
+      hi = Ts;
+    }
+  }
+  out.found = true;
+  out.sample_time = lo;
+  out.failing = hi;
+  out.at_limit = at_lo;
+  out.message = "largest Ts with a stable sampled GS loop in zone ≤ " + ToString(max_zone) + ": " +
+                Fmt("%.4g", lo * 1e6) + " µs (fails at " + Fmt("%.4g", hi * 1e6) + " µs; " +
+                std::to_string(out.evaluations) + " evaluations)";
+  return out;
+}
+
+PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
+                                    double ki, double kx, const std::vector<double>& speeds,
+                                    const std::atomic<bool>* cancel,
+                                    const PerturbationCorner* nominal) {
+  PerturbationSummary out;
+  out.ki = ki;
+  out.kx = kx;
+  std::vector<std::pair<double, double>> scales = {{1.0, 1.0}};
+  for (double si : {-1.0, 1.0}) {
+    for (double sx : {-1.0, 1.0}) scales.push_back({1.0 + si * ki, 1.0 + sx * kx});
+  }
+  const bool have_lq = table.lq.K.size() != 0;
+  for (const auto& [ki_scale, kx_scale] : scales) {
+    if (nominal != nullptr && ki_scale == 1.0 && kx_scale == 1.0) {
+      out.corners.push_back(*nominal);
+      continue;
+    }
+    PerturbationCorner corner;
+    corner.ki_scale = ki_scale;
+    corner.kx_scale = kx_scale;
+    const model::LpvPlant full = model::FullModel(PerturbBearings(rotor, ki_scale, kx_scale));
+    ContinuousCheck gs =
+        CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, cancel);
+    if (Cancelled(cancel)) return PerturbationSummary{};
+    corner.gs_stable = gs.stable;
+    corner.gs_max_real = gs.max_real;
+    corner.gs_iso = gs.iso;
+    corner.gs_iso.per_speed.clear();
+    if (have_lq) {
+      ContinuousCheck lq = CheckContinuousLoop(table, full, ControllerKind::kLq, speeds, cancel);
+      if (Cancelled(cancel)) return PerturbationSummary{};
+      corner.lq_stable = lq.stable;
+      corner.lq_max_real = lq.max_real;
+      corner.lq_iso = lq.iso;
+      corner.lq_iso.per_speed.clear();
+    }
+    out.corners.push_back(corner);
+  }
+  auto worse = [](const IsoMargin& a, double a_re, const IsoMargin& b, double b_re) {
+    if (a.peak != b.peak) return !(a.peak <= b.peak);
+    return a_re > b_re;
+  };
+  for (size_t i = 1; i < out.corners.size(); ++i) {
+    const auto& c = out.corners[i];
+    const auto& wg = out.corners[out.worst_gs];
+    if (worse(c.gs_iso, c.gs_max_real, wg.gs_iso, wg.gs_max_real)) out.worst_gs = int(i);
+    const auto& wl = out.corners[out.worst_lq];
+    if (worse(c.lq_iso, c.lq_max_real, wl.lq_iso, wl.lq_max_real)) out.worst_lq = int(i);
+  }
+  out.checked = true;
+  return out;
+}
+
+bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorModel& rotor,
+                         const model::LpvPlant& full, GainTable* table,
+                         const std::atomic<bool>* cancel) {
+  const std::vector<double> speeds =
+      DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
+  PerturbationCorner nominal;
+  const ContinuousCheck gs =
+      CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled, speeds, cancel);
+  if (Cancelled(cancel)) return false;
+  table->iso_gs = gs.iso;
+  nominal.gs_stable = gs.stable;
+  nominal.gs_max_real = gs.max_real;
+  nominal.gs_iso = gs.iso;
+  nominal.gs_iso.per_speed.clear();
+  if (table->lq.K.size() != 0) {
+    const ContinuousCheck lq =
+        CheckContinuousLoop(*table, full, ControllerKind::kLq, speeds, cancel);
+    if (Cancelled(cancel)) return false;
+    table->iso_lq = lq.iso;
+    nominal.lq_stable = lq.stable;
+    nominal.lq_max_real = lq.max_real;
+    nominal.lq_iso = lq.iso;
+    nominal.lq_iso.per_speed.clear();
+  }
+  if (settings.sample_time) {
+    table->sampled = DiscretiseGainTable(*table, *settings.sample_time);
+    table->sampled.gs_check = CheckSampledLoop(table->sampled.gs, true, full, speeds, cancel);
+    if (Cancelled(cancel)) return false;
+    if (!table->sampled.lq.empty()) {
+      table->sampled.lq_check = CheckSampledLoop(table->sampled.lq, false, full, speeds, cancel);
+      if (Cancelled(cancel)) return false;
+    }
+  } else {
+    table->sampled = SampledDesign{};
+  }
+  if (settings.perturb_ki > 0.0 || settings.perturb_kx > 0.0) {
+    table->perturbation = CheckBearingBox(*table, rotor, settings.perturb_ki, settings.perturb_kx,
+                                          speeds, cancel, &nominal);
+    if (Cancelled(cancel)) return false;
+  } else {
+    table->perturbation = PerturbationSummary{};
+  }
+  return true;
+}
+
+std::string DeploymentReport(const GainTable& t) {
+  std::ostringstream s;
+  const int nu = t.inputs();
+  if (t.iso_gs.checked) {
+    s << "ISO 14839-3 (sensitivity per AMB axis, full model; A < 3, B < 4, C < 5, D):\n"
+      << MarginLine("GS: ", t.iso_gs, nu) << MarginLine("LQ: ", t.iso_lq, nu);
+  }
+  if (!t.sampled.empty()) {
+    const auto line = [&](const char* label, const SampledCheck& c) {
+      if (!c.checked) return;
+      s << "  sampled " << label << " at Ts = " << Fmt("%.4g", c.sample_time * 1e6)
+        << " µs: " << (c.stable ? "stable" : "UNSTABLE") << " (spectral radius "
+        << Fmt("%.8f", c.max_abs_eig) << ")";
+      if (c.stable) {
+        s << ", peak |S| = " << Fmt("%.4g", c.iso.peak) << ", zone " << ToString(c.iso.zone);
+      }
+      s << "\n";
+    };
+    line("GS", t.sampled.gs_check);
+    line("LQ", t.sampled.lq_check);
+  }
+  const PerturbationSummary& b = t.perturbation;
+  if (b.checked) {
+    s << "  bearing constants ki ±" << Fmt("%g", 100 * b.ki) << " %, kx ±" << Fmt("%g", 100 * b.kx)
+      << " % (nominal + 4 corners):\n";
+    for (size_t i = 0; i < b.corners.size(); ++i) {
+      const auto& c = b.corners[i];
+      s << "    " << c.Name() << ": GS " << (c.gs_stable ? "" : "UNSTABLE, ") << "peak "
+        << Fmt("%.4g", c.gs_iso.peak) << " zone " << ToString(c.gs_iso.zone) << "; LQ "
+        << (c.lq_stable ? "" : "UNSTABLE, ") << "peak " << Fmt("%.4g", c.lq_iso.peak) << " zone "
+        << ToString(c.lq_iso.zone) << "\n";
+    }
+    s << "    worst corner: GS " << b.corners[b.worst_gs].Name() << ", LQ "
+      << b.corners[b.worst_lq].Name() << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace gyrosyn::synthesis
