@@ -195,6 +195,60 @@ class RunCommand : public Command {
       sim.insert(sim.end(), {"--current-limit", Fmt("%.17g", job.simulation.current_limit)});
     }
     step("simulate", sim);
+    // ISO 14839-3 margins, bearing-constant box and the largest safe sample time (verify).
+    step(
+        "deployment",
+        {"verify", "--gains", dir + "/gains.json", "--rotor", rotor, "--max-sample-time", "--json"},
+        dir + "/deployment.json");
+  }
+
+  // ISO 14839-3 section of one rotor, from DIR/deployment.json (`verify --max-sample-time
+  // --json`); empty when the step did not run.
+  static std::string DeploymentSection(const fs::path& d) {
+    const json dep = ReadJson(d / "deployment.json");
+    if (dep.is_null() || !dep.contains("iso14839")) return "";
+    std::ostringstream md;
+    auto margin = [](const json& m) {
+      if (!m.value("checked", false)) return std::string("| — | — | — | — |");
+      const json& peak = m["peak"];
+      return "| " + (peak.is_number() ? Fmt("%.3f", peak.get<double>()) : std::string("∞")) +
+             " | " + m.value("zone", "?") + " | " + Fmt("%.1f", Num(m, "worst_speed")) + " | " +
+             m.value("worst_axis", "?") + " |";
+    };
+    md << "### ISO 14839-3 stability margin (full model)\n\n"
+       << "Peak sensitivity over the AMB axes (loop broken at one actuator input, the others "
+          "closed) and all verification speeds; zones A < 3, B < 4, C < 5, D.\n\n"
+       << "| controller | peak \\|S\\| | zone | worst p [rad/s] | axis |\n"
+       << "|---|---|---|---|---|\n"
+       << "| GS " << margin(dep["iso14839"]) << "\n"
+       << "| LQ " << margin(dep["iso14839"]["lq"]) << "\n\n";
+    if (dep.contains("perturbation") && dep["perturbation"].value("checked", false)) {
+      const json& b = dep["perturbation"];
+      md << "Bearing constants ki ±" << Fmt("%g", 100 * Num(b, "ki")) << " %, kx ±"
+         << Fmt("%g", 100 * Num(b, "kx")) << " %:\n\n| corner | GS | LQ |\n|---|---|---|\n";
+      for (const json& c : b["corners"]) {
+        auto cell = [](const json& x) {
+          if (!x.value("stable", false)) return std::string("**unstable**");
+          const json& m = x["iso14839"];
+          return Fmt("%.3f", Num(m, "peak")) + " (" + m.value("zone", "?") + ")";
+        };
+        md << "| " << c.value("name", "?") << " | " << cell(c["gs"]) << " | " << cell(c["lq"])
+           << " |\n";
+      }
+      md << "\nWorst corner: GS " << b.value("worst_gs", "?") << ", LQ " << b.value("worst_lq", "?")
+         << ".\n\n";
+    }
+    if (dep.contains("max_sample_time")) {
+      const json& t = dep["max_sample_time"];
+      md << "Largest sample time (one-sample delay, exact ZOH) with a stable sampled GS loop in "
+            "zone ≤ "
+         << t.value("max_zone", "B") << ": "
+         << (t.value("found", false) ? Fmt("%.4g", 1e6 * Num(t, "sample_time")) + " µs"
+                                     : t.value("message", std::string("not found")))
+         << ".\n\n";
+    }
+    md << Image(d, "iso14839.png", "ISO 14839-3 sensitivity") << "\n";
+    return md.str();
   }
 
   static std::string Image(const fs::path& dir, const std::string& file, const std::string& alt) {
@@ -326,6 +380,7 @@ class RunCommand : public Command {
           }
         }
       }
+      md << DeploymentSection(d);
       md << "Artefacts: `" << d.filename().string() << "/` (rotor.toml, model.json, campbell.csv, "
          << "plant.json/.mat, bode.csv, reduction.json, gains.json/.mat/.csv/.h, runup.csv, "
             "unbalance_response.csv, simulation.json).\n\n";

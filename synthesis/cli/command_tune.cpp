@@ -52,8 +52,9 @@ class TuneCommand : public Command {
   void Configure(CLI::App& sub) override {
     flags_.AddJobFile(sub).AddKeys(
         sub, {"rotor", "tuning.algorithm", "tuning.max_evals", "tuning.objective",
-              "tuning.stability_margin", "tuning.current_limit", "tuning.response_points",
-              "reduction.modes_per_plane", "synthesis.grid_points", "synthesis.solver"});
+              "tuning.stability_margin", "tuning.current_limit", "tuning.max_sensitivity",
+              "tuning.response_points", "reduction.modes_per_plane", "synthesis.grid_points",
+              "synthesis.solver"});
     sub.add_flag("--no-warm-start", no_warm_start_,
                  "Solve every evaluation cold (default: warm-start from the previous one)");
     sub.add_option("--threads", threads_, "Threads for the response speeds (0 = all cores)")

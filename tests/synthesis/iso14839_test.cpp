@@ -168,13 +168,13 @@ TEST(Iso14839, PeakMatchesOctave) {
     return o.str() + "]";
   };
   std::ofstream script(dir / "peak.m");
-  script
-      << "pkg load control;\n"
-      << "A = " << mat(s.plant.A0) << ";\nB = " << mat(s.plant.B) << ";\nC = " << mat(s.plant.C)
-      << ";\nK = " << mat(s.K) << ";\nL = " << mat(s.L) << ";\n"
-      << "P = ss(A, B, C, zeros(2));\nCk = ss(A + B*K - L*C, L, K, zeros(2));\n"
-      << "Si = feedback(ss(eye(2)), -Ck*P);\n"
-      << "for j = 1:2\n  [g, w] = norm(Si(j, j), Inf);\n  printf('%.15g %.15g\\n', g, w);\nend\n";
+  script << "pkg load control;\n"
+         << "A = " << mat(s.plant.A0) << ";\nB = " << mat(s.plant.B) << ";\nC = " << mat(s.plant.C)
+         << ";\nK = " << mat(s.K) << ";\nL = " << mat(s.L) << ";\n"
+         << "P = ss(A, B, C, zeros(2));\nCk = ss(A + B*K - L*C, L, K, zeros(2));\n"
+         << "Si = feedback(ss(eye(2)), -Ck*P);\n"
+         << "for j = 1:2\n  [g, w] = norm(Si(j, j), Inf, 1e-12);\n  printf('%.15g %.15g\\n', g, "
+            "w);\nend\n";
   script.close();
   const std::string out = (dir / "out.txt").string();
   const std::string cmd = "cd '" + dir.string() +
@@ -196,7 +196,8 @@ TEST(Iso14839, PeakMatchesOctave) {
     double g = 0.0, w = 0.0;
     ASSERT_TRUE(in >> g >> w) << "axis " << j;
     EXPECT_NEAR(peaks.axes[j].peak, g, 1e-6 * g) << "axis " << j;
-    EXPECT_NEAR(peaks.axes[j].frequency, w, 1e-3 * w) << "axis " << j;
+    // A broad maximum: its frequency is less sharply defined than its value.
+    EXPECT_NEAR(peaks.axes[j].frequency, w, 1e-2 * w) << "axis " << j;
   }
   fs::remove_all(dir);
 }

@@ -195,13 +195,14 @@ TEST_F(SampledDataTest, CControllerStabilisesTheFullModel) {
     << "  double n0, n1 = 0.0;\n  int k, i, j;\n"
     << "  x[0] = 1e-5;  /* 10 µm at the first displacement DOF */\n"
     << "  n0 = 1e-5;\n"
-    << "  for (k = 0; k < 40000; ++k) {\n"
+    << "  for (k = 0; k < 200000; ++k) {\n"
     << "    for (i = 0; i < GYROSYN_NY; ++i) { y[i] = 0; for (j = 0; j < NT; ++j) y[i] += Ct[i][j] "
        "* x[j]; }\n"
     << "    gyrosyn_step(s, y, p, u);\n"
     << "    for (i = 0; i < NT; ++i) { double a = 0; for (j = 0; j < NT; ++j) a += Phi[i][j] * "
        "x[j];\n"
-    << "      for (j = 0; j < GYROSYN_NU; ++j) a += Gam[i][j] * u[j]; xn[i] = a; }\n"
+    << "      for (j = 0; j < GYROSYN_NU; ++j) a += Gam[i][j] * u[j];\n"
+    << "      xn[i] = a;\n    }\n"
     << "    for (i = 0; i < NT; ++i) x[i] = xn[i];\n"
     << "  }\n"
     << "  for (i = 0; i < NT / 2; ++i) n1 += x[i] * x[i];\n"
@@ -219,7 +220,7 @@ TEST_F(SampledDataTest, CControllerStabilisesTheFullModel) {
   for (size_t i = 0; i < speeds.size(); ++i) {
     double ratio = 0.0;
     ASSERT_TRUE(in >> ratio) << i;
-    // 4 s of closed loop (max Re ≈ −4 1/s continuous): the displacement has decayed.
+    // 20 s of closed loop (the slowest closed-loop mode decays at ≈ 0.7 1/s at p_max).
     EXPECT_TRUE(std::isfinite(ratio)) << "p = " << speeds[i];
     EXPECT_LT(ratio, 1e-3) << "p = " << speeds[i];
     // The library's eigenvalue check of the same loop agrees.

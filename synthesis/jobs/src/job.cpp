@@ -344,6 +344,10 @@ std::vector<Key> BuildKeys() {
   keys.push_back(NumberKey("tuning.current_limit", "--current-limit",
                            "Peak response current limit, A (≥ 0; 0 = the bias current, default)",
                            [](J job) -> double& { return job->tuning.current_limit; }));
+  keys.push_back(NumberKey("tuning.max_sensitivity", "--max-sensitivity",
+                           "ISO 14839-3 limit on the GS peak sensitivity (0 = none, default; "
+                           "else > 1, e.g. 3 = zone A)",
+                           [](J job) -> double& { return job->tuning.max_sensitivity; }));
   keys.push_back(IntegerKey("tuning.response_points", "--response-points",
                             "Frozen-speed response speeds in [0, pmax] (2 … 100001, default 41)",
                             [](J job) -> int& { return job->tuning.response_points; }));
@@ -546,6 +550,11 @@ std::vector<FieldError> TuningSettings::Check() const {
   if (!std::isfinite(current_limit) || current_limit < 0.0) {
     errors.push_back(
         {"tuning.current_limit", "must be a finite number ≥ 0, got " + Num(current_limit)});
+  }
+  if (!std::isfinite(max_sensitivity) || (max_sensitivity != 0.0 && !(max_sensitivity > 1.0))) {
+    errors.push_back({"tuning.max_sensitivity",
+                      "must be 0 (none) or a finite number > 1 (|S| → 1 at high frequency), got " +
+                          Num(max_sensitivity)});
   }
   if (response_points < 2 || response_points > kMaxResponsePoints) {
     errors.push_back({"tuning.response_points", "must be an integer ≥ 2 (and ≤ " +

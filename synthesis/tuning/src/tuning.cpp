@@ -164,7 +164,9 @@ json TuningEvaluation::ToJson() const {
           {"max_real", NumberOrNull(max_real)},
           {"constraints",
            {{"stability", NumberOrNull(stability_constraint)},
-            {"current", NumberOrNull(current_constraint)}}},
+            {"current", NumberOrNull(current_constraint)},
+            {"sensitivity", NumberOrNull(sensitivity_constraint)}}},
+          {"peak_sensitivity", NumberOrNull(peak_sensitivity)},
           {"feasible", feasible},
           {"value", NumberOrNull(value)},
           {"seconds", seconds}};
@@ -266,8 +268,15 @@ TuningEvaluation EvaluateWeights(const JobSpec& job, const Weights& weights,
     e.message = "the frozen loop is unstable at every response speed";
   }
   e.objective = objective == TuningObjective::kGamma ? e.gamma_ratio : e.peak_displacement;
+  if (out.table.iso_gs.checked) e.peak_sensitivity = out.table.iso_gs.peak;
+  const double s_max = job.tuning.max_sensitivity;
+  if (s_max > 0.0) {
+    // An unstable loop (peak ∞) is as infeasible as it gets, but NLopt needs a finite number.
+    e.sensitivity_constraint =
+        std::isfinite(e.peak_sensitivity) ? e.peak_sensitivity - s_max : 1e3 * s_max;
+  }
   e.feasible = any_stable && std::isfinite(e.objective) && e.stability_constraint <= 0.0 &&
-               e.current_constraint <= 0.0;
+               e.current_constraint <= 0.0 && (s_max == 0.0 || e.sensitivity_constraint <= 0.0);
   e.seconds = Seconds(t0);
   return e;
 }
@@ -348,11 +357,19 @@ class Tuner {
     return e.current_constraint / result_->current_limit;
   }
 
+  // Scaled by the limit; 0 (never binding) when there is no limit.
+  double SensitivityScaled(const TuningEvaluation& e) const {
+    if (job_.tuning.max_sensitivity == 0.0) return 0.0;
+    if (!e.ok || !std::isfinite(e.sensitivity_constraint)) return kFailedValue;
+    return e.sensitivity_constraint / job_.tuning.max_sensitivity;
+  }
+
   double Value(const TuningEvaluation& e, bool penalised) const {
     if (!e.ok || !std::isfinite(e.objective)) return kFailedValue;
     double v = e.objective / f0_;
     if (penalised) {
-      v += kPenaltyWeight * (std::max(0.0, StabilityScaled(e)) + std::max(0.0, CurrentScaled(e)));
+      v += kPenaltyWeight * (std::max(0.0, StabilityScaled(e)) + std::max(0.0, CurrentScaled(e)) +
+                             std::max(0.0, SensitivityScaled(e)));
     }
     return v;
   }
@@ -377,7 +394,7 @@ class Tuner {
 struct CallbackData {
   Tuner* tuner;
   nlopt::opt* opt;
-  int which;  // 0 objective, 1 stability, 2 current
+  int which;  // 0 objective, 1 stability, 2 current, 3 sensitivity
 };
 
 // NLopt callback: catches everything (an exception must not cross the C library).
@@ -395,6 +412,8 @@ double Callback(const std::vector<double>& x, std::vector<double>& grad, void* d
         return e.value;
       case 1:
         return d->tuner->StabilityScaled(e);
+      case 3:
+        return d->tuner->SensitivityScaled(e);
       default:
         return d->tuner->CurrentScaled(e);
     }
@@ -444,11 +463,15 @@ TuningResult TuneWeights(const JobSpec& job, const TuningOptions& options) {
     opt.set_initial_step(step);
     opt.set_maxeval(settings.max_evals);
     opt.set_xtol_abs(kXtolAbs);
-    CallbackData objective{&tuner, &opt, 0}, stability{&tuner, &opt, 1}, current{&tuner, &opt, 2};
+    CallbackData objective{&tuner, &opt, 0}, stability{&tuner, &opt, 1}, current{&tuner, &opt, 2},
+        sensitivity{&tuner, &opt, 3};
     opt.set_min_objective(Callback, &objective);
     if (result.algorithm == TuningAlgorithm::kCobyla) {
       opt.add_inequality_constraint(Callback, &stability, 0.0);
       opt.add_inequality_constraint(Callback, &current, 0.0);
+      if (settings.max_sensitivity > 0.0) {
+        opt.add_inequality_constraint(Callback, &sensitivity, 0.0);
+      }
     }
     // NLopt counts every objective call; count them ourselves as well (cache hits included).
     std::vector<double> x = tuner.x0();

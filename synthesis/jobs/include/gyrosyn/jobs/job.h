@@ -5,12 +5,14 @@
 //   rotor = "model/rotors/mbc500.toml"     # relative paths: against the job file's folder
 //   [reduction]  method, modes_per_plane
 //   [weights]    displacement_ref, velocity_ref, current_ref, sensor_noise
-//   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, certify
+//   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, certify, sample_time
+//   [verification] perturb_ki, perturb_kx (bearing-constant box)
 //   [simulation] acceleration, controller, current_limit
 //   [tuning]     algorithm, max_evals, objective, stability_margin, current_limit,
-//                response_points, and per-weight bounds: displacement_ref = [lo, hi], velocity_ref,
-//                current_ref, sensor_noise (a weight with bounds is tuned, the others stay fixed;
-//                the [weights] value is the start and must lie inside its bounds)
+//                max_sensitivity, response_points, and per-weight bounds: displacement_ref = [lo,
+//                hi], velocity_ref, current_ref, sensor_noise (a weight with bounds is tuned, the
+//                others stay fixed; the [weights] value is the start and must lie inside its
+//                bounds)
 //
 // One table of keys (JobKeys()) is the only list of them: the TOML and JSON readers, the
 // command-line overrides (each key may name the flag that overrides it), ToJson() and ToToml()
@@ -75,7 +77,10 @@ struct TuningSettings {
   double stability_margin = 1.0;  ///< s⁻¹, ≥ 0: full-model max Re ≤ −margin at every speed
   double current_limit = 0.0;     ///< A, ≥ 0: peak response current limit; 0 = bias current b
   int response_points = 41;       ///< frozen-response speeds in [0, pmax], 2 … 100001
-  TuningBounds bounds;            ///< tuned weights; none at all = all four, ×/÷ 10 of start
+  /// ISO 14839-3 limit on the GS peak sensitivity (full model, every verification speed);
+  /// 0 = none (default), else > 1 (e.g. 3 = zone A, 4 = zone B).
+  double max_sensitivity = 0.0;
+  TuningBounds bounds;  ///< tuned weights; none at all = all four, ×/÷ 10 of start
   std::vector<FieldError> Check() const;  ///< fields named "tuning.*"
 };
 

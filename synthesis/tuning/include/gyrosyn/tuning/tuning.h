@@ -72,6 +72,9 @@ struct TuningEvaluation {
   double max_real = kNoValue;  ///< s⁻¹, full-model closed loop, verification + response speeds
   double stability_constraint = kNoValue;  ///< g_stab = max_real + margin (≤ 0 feasible), s⁻¹
   double current_constraint = kNoValue;    ///< g_cur = peak_current − limit (≤ 0 feasible), A
+  double peak_sensitivity = kNoValue;      ///< ISO 14839-3 GS peak |S| on the full model
+  /// g_sens = peak_sensitivity − tuning.max_sensitivity (≤ 0 feasible); NaN when no limit.
+  double sensitivity_constraint = kNoValue;
   bool feasible = false;
   double value = kNoValue;  ///< what NLopt was given (normalised, penalised)
   double seconds = 0.0;     ///< wall time of this evaluation
