@@ -46,7 +46,9 @@ std::string Fmt(const char* format, double x) {
 
 /// Runs this executable with `args`; stdout goes to `stdout_path` (atomically) when non-empty,
 /// else to our stdout. Returns the child's exit code (127 when it could not start).
-int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path) {
+// `verdict_code` (0 = none): a further exit code that is a result, not a failure (verify's 1).
+int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path,
+            int verdict_code = 0) {
   std::cout.flush();
   std::fflush(stdout);
   const std::string tmp =
@@ -72,7 +74,7 @@ int RunSelf(const std::vector<std::string>& args, const std::string& stdout_path
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
   if (!tmp.empty()) {
     std::error_code ec;
-    if (code == 0) {
+    if (code == 0 || (verdict_code != 0 && code == verdict_code)) {
       fs::rename(tmp, stdout_path, ec);
     } else {
       fs::remove(tmp, ec);
@@ -159,11 +161,11 @@ class RunCommand : public Command {
   void RunSteps(const synthesis::JobSpec& job, const std::string& rotor, RotorRun* run) {
     const std::string dir = run->dir.string();
     auto step = [&](const std::string& name, const std::vector<std::string>& args,
-                    const std::string& stdout_path = "") {
+                    const std::string& stdout_path = "", int verdict_code = 0) {
       if (!run->failed_step.empty()) return;
       std::cout << "-- " << name << "\n";
-      const int code = RunSelf(args, stdout_path);
-      if (code != 0) {
+      const int code = RunSelf(args, stdout_path, verdict_code);
+      if (code != 0 && code != verdict_code) {
         run->failed_step = name;
         run->failed_code = code;
         std::cout << "-- " << name << " FAILED (exit " << code << ")\n";
@@ -199,7 +201,7 @@ class RunCommand : public Command {
     step(
         "deployment",
         {"verify", "--gains", dir + "/gains.json", "--rotor", rotor, "--max-sample-time", "--json"},
-        dir + "/deployment.json");
+        dir + "/deployment.json", /*verdict_code=*/1);  // 1 = an unstable loop: a result
   }
 
   // ISO 14839-3 section of one rotor, from DIR/deployment.json (`verify --max-sample-time
