@@ -46,6 +46,7 @@ std::string DesignOutcome::Summary() const {
     out << FormatTrials(order_selection) << "  chosen r = " << plant.modes_per_plane << "\n";
   }
   out << verification.Report();
+  out << DeploymentReport(table);
   return out.str();
 }
 
@@ -64,6 +65,7 @@ std::vector<FieldError> DesignSettings::Check() const {
                                                         Fmt("%.17g", reduction.stability_margin)});
   }
   for (FieldError& e : synthesis.Check()) errors.push_back(std::move(e));
+  for (FieldError& e : deployment.Check()) errors.push_back(std::move(e));
   return errors;
 }
 
@@ -215,6 +217,15 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   table.verification.certify = out.certify_message;
   table.lq.full_max_real = out.verification.lq_full_max_real;
   table.lq.full_stable = out.verification.lq_full_stable;
+  // --- deployment checks: ISO 14839-3, sampled data, bearing constants (always) ---
+  log("deployment checks: ISO 14839-3" +
+      std::string(settings.deployment.sample_time ? ", sampled loop" : "") +
+      (settings.deployment.perturb_ki > 0 || settings.deployment.perturb_kx > 0
+           ? ", bearing-constant box"
+           : ""));
+  if (!RunDeploymentChecks(settings.deployment, rotor, out.full, &table, options.cancel)) {
+    return stop();
+  }
   out.status = Status::Ok();
   return out;
 }
