@@ -1,5 +1,5 @@
-// Wall time of the default run-up simulation (SPEC §6: p 0 → 1571 rad/s at 26.1 rad/s², ≈ 60 s
-// of rotor time, full model, unbalance of SPEC §3) for the GS and the conventional LQ
+// Wall time of the default run-up simulation (docs/synthesis.md#verification: p 0 → 1571 rad/s at 26.1 rad/s², ≈ 60 s
+// of rotor time, full model, unbalance of docs/model.md#shipped-rotors) for the GS and the conventional LQ
 // controller, and of the frozen-speed unbalance response on 401 speeds.
 //
 //   simulation_bench [DIR/gains.json] [--repeat N] [--out FILE.md]
@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
   std::ostringstream md;
   md << "# Run-up simulation benchmark\n\n"
      << "`simulation_bench" << (gains.empty() ? "" : " " + gains)
-     << "` — default run-up of SPEC §6 "
+     << "` — default run-up of docs/synthesis.md#verification "
      << "(p 0 → " << full.pmax << " rad/s at " << options.acceleration << " rad/s², "
      << Fmt("%.1f", options.Duration(full.pmax)) << " s of rotor time) on the full "
      << "model (" << full.states() << " states), unbalance U = " << unbalance.magnitude

@@ -1,4 +1,4 @@
-// Synthesis benchmark (issue 4): time to solve the gain-scheduled LMIs of SPEC §5 for the MBC500
+// Synthesis benchmark (issue 4): time to solve the gain-scheduled LMIs of docs/synthesis.md#the-lmis for the MBC500
 // stand-in, modal reduction with r = 2…6 modes per plane and 11/21/41 grid points (affine XP,
 // physical γ), with the structured fast path ("fast": primal-dual NT method on the structured
 // Newton matrix; "fast-barrier": the structured barrier method), the generic barrier backends

@@ -29,6 +29,11 @@ foreach(module model solvers synthesis)
       # As a user runs it: OpenBLAS's own default thread count, which gyrosyn must limit itself.
       set(extra_properties ENVIRONMENT_MODIFICATION "OPENBLAS_NUM_THREADS=unset:")
     endif()
+    if(name STREQUAL "slurm_test")
+      # One private Slurm at a time: two test processes starting daemons at once raced (a held
+      # array task ran before the test cancelled it).
+      list(APPEND extra_properties RESOURCE_LOCK private_slurm)
+    endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} ${extra_properties})
   endforeach()
 endforeach()

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,12 +30,24 @@
 
 #include "command.h"
 #include "gyrosyn/formats/json_input.h"
+#include "gyrosyn/formats/markdown.h"
 #include "gyrosyn/formats/output.h"
 #include "gyrosyn/jobs/job.h"
 #include "gyrosyn/model/rotor.h"
 
 namespace gyrosyn::cli {
 namespace {
+
+// A rotor's name as one folder name: letters, digits, '.', '_' and '-' kept, everything else
+// (path separators, newlines, markup) replaced by '_'; never "", "." or "..".
+std::string FolderName(const std::string& name) {
+  std::string out;
+  for (unsigned char c : name) {
+    out += (std::isalnum(c) || c == '.' || c == '_' || c == '-') ? static_cast<char>(c) : '_';
+  }
+  if (out.empty() || out.find_first_not_of('.') == std::string::npos) out = "rotor_" + out;
+  return out.substr(0, 100);
+}
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -139,7 +152,8 @@ class RunCommand : public Command {
                       fs::path(out_) / "mbc500_heavy", "", 0});
     } else {
       const model::RotorSpec spec = model::LoadRotorSpec(job.rotor);
-      runs.push_back({spec.name, "Rotor " + spec.name, fs::path(out_) / spec.name, "", 0});
+      runs.push_back(
+          {spec.name, "Rotor " + spec.name, fs::path(out_) / FolderName(spec.name), "", 0});
     }
 
     for (RotorRun& run : runs) {
@@ -501,7 +515,7 @@ class RunCommand : public Command {
     std::vector<std::string> differences;
     for (const RotorRun& run : runs) {
       const fs::path& d = run.dir;
-      md << "## " << run.title << "\n\n";
+      md << "## " << synthesis::MarkdownText(run.title) << "\n\n";
       if (!run.failed_step.empty()) {
         md << "**Step `" << run.failed_step << "` failed (exit " << run.failed_code
            << ")**; later steps were skipped. Run it by hand for the message.\n\n";
@@ -638,7 +652,7 @@ class RunCommand : public Command {
       md << "Nothing flagged: every controller is stable on the full model and the GS peak near "
             "the first critical speed is below the LQ peak.\n";
     } else {
-      for (const auto& d : differences) md << "- " << d << "\n";
+      for (const auto& d : differences) md << "- " << synthesis::MarkdownText(d) << "\n";
     }
     synthesis::WriteFileAtomic((fs::path(out_) / "report.md").string(), md.str());
   }

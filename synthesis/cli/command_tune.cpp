@@ -1,4 +1,4 @@
-// gyrosyn tune: NLopt weight tuning (issue 6, SPEC §8, §9 [tuning]) → DIR/tune.json,
+// gyrosyn tune: NLopt weight tuning (docs/tuning.md) → DIR/tune.json,
 // DIR/tuned.toml (a job `gyrosyn synth --job` accepts) and DIR/tune_history.png.
 #include <cmath>
 #include <cstdio>
@@ -149,7 +149,7 @@ class TuneCommand : public Command {
 }  // namespace
 
 GYROSYN_REGISTER_COMMAND("tune",
-                         "NLopt weight tuning → DIR/tune.json, DIR/tuned.toml (SPEC §8, §9)",
+                         "NLopt weight tuning → DIR/tune.json, DIR/tuned.toml (docs/tuning.md)",
                          TuneCommand);
 
 }  // namespace gyrosyn::cli

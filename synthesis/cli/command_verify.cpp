@@ -1,4 +1,4 @@
-// gyrosyn verify: re-runs the SPEC §6 checks from a gains.json file alone.
+// gyrosyn verify: re-runs the docs/synthesis.md#verification checks from a gains.json file alone.
 // Exit 0 when every closed loop is stable (verdict passed, or not_certified: the LMIs fail between
 // grid points — reported, and an exit 1 with --strict), 1 when a reduced or full closed loop is
 // unstable, 2 for an unreadable/corrupt file or a mismatched rotor. The deployment checks

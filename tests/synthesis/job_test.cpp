@@ -1,4 +1,4 @@
-// Job files (SPEC §9): defaults, every key, TOML/JSON equivalence, path resolution, overrides, and
+// Job files (docs/formats.md#job-files): defaults, every key, TOML/JSON equivalence, path resolution, overrides, and
 // one test per kind of bad input (message names file, line, key and rule).
 #include "gyrosyn/jobs/job.h"
 
@@ -326,7 +326,7 @@ TEST(JobTuningTest, TuningKeysRoundTripThroughJsonAndToml) {
   EXPECT_FALSE(j["tuning"].contains("velocity_ref"));  // unset bounds are not written
   EXPECT_EQ(ParseJobJson(j, "j.json").ToJson(), j);
   EXPECT_EQ(ParseJobToml(job.ToToml(), "t.toml").ToJson(), j);
-  // Every SPEC §9 key, at full precision, through TOML text.
+  // Every docs/formats.md#job-files key, at full precision, through TOML text.
   JobSpec full = ParseJobToml(kFullJob, "/jobs/j.toml", "/jobs");
   full.design.synthesis.weights.velocity_ref =
       0.1 + 1e-16 * 3;               // not representable in a few digits

@@ -1,4 +1,4 @@
-// Frozen-speed LQ designs (SPEC §5 lower bound, §6 observer and conventional controller):
+// Frozen-speed LQ designs (docs/synthesis.md#the-lmis lower bound, docs/synthesis.md#verification: observer and conventional controller):
 // analytic scalar oracles, Riccati residuals and stability on the MBC500 stand-in, γ ≥ γ_lb;
 // the Riccati path on dense speed grids, on a 40-state plant, and through `gyrosyn synth`.
 #include "gyrosyn/synthesis/lq.h"
@@ -418,7 +418,7 @@ TEST(LqRiccatiTest, SynthOn101PointGridSucceeds) {
   for (const std::string& b : bounds) EXPECT_EQ(b, bounds.front());
 }
 
-// γ is an upper bound over all admissible speed trajectories, frozen ones included (SPEC §5).
+// γ is an upper bound over all admissible speed trajectories, frozen ones included (docs/synthesis.md#the-lmis).
 class LowerBoundVsGammaTest
     : public ::testing::TestWithParam<std::tuple<LyapunovStructure, GammaMode>> {};
 

@@ -1,5 +1,5 @@
 // `gyrosyn synth` / `gyrosyn verify` end to end on small configurations (r = 2, grid 3): exit
-// codes (0 / 1 computation failed / 2 bad input), files written only on success, SPEC §8 keys,
+// codes (0 / 1 computation failed / 2 bad input), files written only on success, docs/cli.md#exit-codes-and-errors keys,
 // job file + flag precedence, verify re-running from the file alone.
 #include <sys/wait.h>
 

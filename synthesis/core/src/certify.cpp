@@ -1,4 +1,4 @@
-// --certify: refine the synthesis grid where the dense LMI check fails (SPEC §6).
+// --certify: refine the synthesis grid where the dense LMI check fails (docs/synthesis.md#verification).
 #include <algorithm>
 #include <cmath>
 #include <sstream>

@@ -1,4 +1,4 @@
-// Gain-scheduled LQ synthesis from parameter-dependent LMIs (SPEC §5). The LMIs themselves are
+// Gain-scheduled LQ synthesis from parameter-dependent LMIs (docs/synthesis.md#the-lmis). The LMIs themselves are
 // built in lmi_structure.cpp as a structured LMI problem; here they are exported, solved and read
 // back.
 #include "gyrosyn/synthesis/gain_scheduling.h"

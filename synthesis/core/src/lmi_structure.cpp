@@ -1,4 +1,4 @@
-// The gain-scheduled LMIs of SPEC §5 as a structured LMI problem (see lmi_structure.h).
+// The gain-scheduled LMIs of docs/synthesis.md#the-lmis as a structured LMI problem (see lmi_structure.h).
 #include "lmi_structure.h"
 
 #include <algorithm>
@@ -114,7 +114,7 @@ GainScheduledStructure BuildStructure(const model::LpvPlant& plant, const Synthe
   const VectorXd& T = s.scale;
   const VectorXd Tinv = T.cwiseInverse();
 
-  // Weights (SPEC §5): Qh = [C / y_ref; Cv / v_ref], R = I / i_ref².
+  // Weights (docs/synthesis.md#the-lmis): Qh = [C / y_ref; Cv / v_ref], R = I / i_ref².
   const Weights& w = opts.weights;
   const int ny = plant.outputs();
   const int nv = static_cast<int>(plant.Cv.rows());

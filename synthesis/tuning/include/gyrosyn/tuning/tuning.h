@@ -1,5 +1,5 @@
-// Weight tuning (issue 6, SPEC §8 `gyrosyn tune`, §9 [tuning]): NLopt's derivative-free local
-// algorithms over the LOG of the synthesis/observer weights
+// Weight tuning (docs/tuning.md, `gyrosyn tune`; the [tuning] keys in docs/formats.md#job-files):
+// NLopt's derivative-free local algorithms over the LOG of the synthesis/observer weights
 //   x = [ln y_ref, ln v_ref, ln i_ref, ln σ_y]   (only the weights with [tuning] bounds),
 // each evaluation one full RunSynthesisJob (pipeline.h) followed by the frozen-speed unbalance
 // response of the FULL model under the gain-scheduled observer-based controller
@@ -7,7 +7,8 @@
 //
 // Objectives (job key tuning.objective):
 //   "response": f = max over the stable response speeds and all sensors of |y_i|   (m);
-//   "gamma":    f = γ / γ_lower_bound  (≥ 1, the pointwise-LQR bound of SPEC §5).
+//   "gamma":    f = γ / γ_lower_bound  (≥ 1, the pointwise-LQR bound of
+//   docs/synthesis.md#the-lmis).
 // Constraints (both objectives), feasible when both are ≤ 0:
 //   g_stab = max Re(λ) + margin  (s⁻¹; max over the full-model closed loop at every verification
 //            speed of the pipeline and at every response speed);
