@@ -355,7 +355,16 @@ class SlurmTest : public ::testing::Test {
     const auto c = Shell("scancel " + s.array + "_" + std::to_string(cancel));
     ASSERT_EQ(c.code, 0) << c.output;
     const auto r = Shell("scontrol release " + s.array + " " + s.merge);
-    ASSERT_EQ(r.code, 0) << r.output;
+    // Releasing the array may report the task just cancelled as "already finished" (exit 1),
+    // depending on whether slurmctld has processed the cancel yet; any other complaint fails.
+    if (r.code != 0) {
+      std::istringstream lines(r.output);
+      for (std::string line; std::getline(lines, line);) {
+        if (line.empty() || line.find("No error") != std::string::npos) continue;
+        EXPECT_EQ(line, s.array + "_" + std::to_string(cancel) + ": Job has already finished")
+            << r.output;
+      }
+    }
   }
 
   static std::unique_ptr<LocalSlurm> cluster_;

@@ -765,7 +765,8 @@ void CheckJobForRotor(const JobSpec& job, const model::RotorModel& rotor,
   }
   const double pmax = rotor.spec.max_speed;
   const double lq = job.design.synthesis.lq_speed;
-  if (lq > pmax) {
+  // The default (1042 rad/s, the paper's) becomes p_max on a slower rotor; a given value must fit.
+  if (lq > pmax && job.origins.count("synthesis.lq_speed") != 0) {
     Fail(job.Origin("synthesis.lq_speed") + suffix,
          "must lie in [0, p_max] = [0, " + Num(pmax) + "] rad/s for this rotor, got " + Num(lq));
   }

@@ -1,5 +1,6 @@
 #include "gyrosyn/jobs/synthesis_job.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "gyrosyn/formats/deployment_files.h"
@@ -36,7 +37,11 @@ SynthesisJobOutcome RunSynthesisJob(const JobSpec& job, const model::RotorSpec& 
       }
     };
   }
-  return DesignController(rotor, job.design, run);
+  DesignSettings design = job.design;
+  if (job.origins.count("synthesis.lq_speed") == 0) {
+    design.synthesis.lq_speed = std::min(design.synthesis.lq_speed, rotor.spec.max_speed);
+  }
+  return DesignController(rotor, design, run);
 }
 
 std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outcome,
