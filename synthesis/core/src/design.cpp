@@ -217,7 +217,11 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   table.verification.certify = out.certify_message;
   table.lq.full_max_real = out.verification.lq_full_max_real;
   table.lq.full_stable = out.verification.lq_full_stable;
-  // --- deployment checks: ISO 14839-3, sampled data, bearing constants (always) ---
+  // --- deployment checks: ISO 14839-3, sampled data, bearing constants ---
+  if (!options.deployment_checks) {
+    out.status = Status::Ok();
+    return out;
+  }
   log("deployment checks: ISO 14839-3" +
       std::string(settings.deployment.sample_time ? ", sampled loop" : "") +
       (settings.deployment.perturb_ki > 0 || settings.deployment.perturb_kx > 0

@@ -836,6 +836,7 @@ std::vector<SweepRow> RunSweep(const JobSpec& base, const std::vector<SweepCase>
         try {
           SynthesisJobOptions jo;
           jo.cancel = options.cancel;
+          jo.deployment_checks = false;  // a sweep compares γ and verdicts (docs/sweeps.md)
           const SynthesisJobOutcome out = RunSynthesisJob(job, jo);
           FillFromOutcome(out, &row);
         } catch (const std::exception& e) {

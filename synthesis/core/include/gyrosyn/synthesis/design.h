@@ -72,6 +72,10 @@ struct DesignRunOptions {
   /// A previous solution for a problem of the same plant size (e.g. the last tuning evaluation);
   /// used to warm-start the first solve when it is strictly feasible, ignored otherwise.
   const LyapunovSolution* warm_start = nullptr;
+  /// false: skip the deployment checks (ISO 14839-3 margins, sampled loop, bearing-constant
+  /// box) — sweeps compare γ and the verification verdicts, and on a large full model those
+  /// checks cost many times the synthesis.
+  bool deployment_checks = true;
 };
 
 struct DesignOutcome {
