@@ -26,12 +26,12 @@
 #include <string>
 #include <vector>
 
+#include "gyrosyn/formats/output.h"
 #include "gyrosyn/model/campbell.h"
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/model/modal_analysis.h"
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
-#include "gyrosyn/formats/output.h"
 
 namespace {
 

@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
+#include "gyrosyn/formats/output.h"
 #include "gyrosyn/model/bode.h"
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
-#include "gyrosyn/formats/output.h"
 
 namespace {
 

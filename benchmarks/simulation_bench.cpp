@@ -1,6 +1,7 @@
-// Wall time of the default run-up simulation (docs/synthesis.md#verification: p 0 → 1571 rad/s at 26.1 rad/s², ≈ 60 s
-// of rotor time, full model, unbalance of docs/model.md#shipped-rotors) for the GS and the conventional LQ
-// controller, and of the frozen-speed unbalance response on 401 speeds.
+// Wall time of the default run-up simulation (docs/synthesis.md#verification: p 0 → 1571 rad/s
+// at 26.1 rad/s², ≈ 60 s of rotor time, full model, unbalance of docs/model.md#shipped-rotors) for
+// the GS and the conventional LQ controller, and of the frozen-speed unbalance response on 401
+// speeds.
 //
 //   simulation_bench [DIR/gains.json] [--repeat N] [--out FILE.md]
 //

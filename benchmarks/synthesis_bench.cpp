@@ -1,7 +1,8 @@
-// Synthesis benchmark (issue 4): time to solve the gain-scheduled LMIs of docs/synthesis.md#the-lmis for the MBC500
-// stand-in, modal reduction with r = 2…6 modes per plane and 11/21/41 grid points (affine XP,
-// physical γ), with the structured fast path ("fast": primal-dual NT method on the structured
-// Newton matrix; "fast-barrier": the structured barrier method), the generic barrier backends
+// Synthesis benchmark (issue 4): time to solve the gain-scheduled LMIs of
+// docs/synthesis.md#the-lmis for the MBC500 stand-in, modal reduction with r = 2…6 modes per plane
+// and 11/21/41 grid points (affine XP, physical γ), with the structured fast path ("fast":
+// primal-dual NT method on the structured Newton matrix; "fast-barrier": the structured barrier
+// method), the generic barrier backends
 // ("ipopt", "newton") and the external programs on the same exported SDPA problem ("csdp",
 // "sdpa", "dsdp"). Times are solve times only (problem construction excluded; for the external
 // programs the wall time of the process, which includes reading the small file). Single

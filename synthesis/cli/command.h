@@ -1,8 +1,8 @@
 // Subcommand registry of the `gyrosyn` executable. Each subcommand lives in its own
 // cli/command_<name>.cpp and registers itself with GYROSYN_REGISTER_COMMAND.
 //
-// Exit codes (docs/cli.md#exit-codes-and-errors): 0 success; 1 computation failed; 2 bad input or usage.
-// Run() may throw: std::invalid_argument → exit 2 (message must name file, key and rule);
+// Exit codes (docs/cli.md#exit-codes-and-errors): 0 success; 1 computation failed; 2 bad input or
+// usage. Run() may throw: std::invalid_argument → exit 2 (message must name file, key and rule);
 // any other std::exception → exit 1. Or it returns the exit code itself.
 #pragma once
 

@@ -1,5 +1,6 @@
 // `gyrosyn reduce [--rotor F] [--method modal|balanced|coprime] [--modes-per-plane R]
-//                 [--bode-speed P] [--compare-conventional] [--out DIR]` (docs/model.md#plane-reduction, docs/cli.md#exit-codes-and-errors).
+//                 [--bode-speed P] [--compare-conventional] [--out DIR]`
+//                 (docs/model.md#plane-reduction, docs/cli.md#exit-codes-and-errors).
 //
 // Writes DIR/plant.json and DIR/plant.mat (the reduced LPV plant A(p) = A0 + p·A1, B, C, Cv, Bd,
 // state_scale, pmax, ki, modes_per_plane; method in the JSON). With --bode-speed P: DIR/bode.csv,

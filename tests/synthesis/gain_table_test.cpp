@@ -1,6 +1,7 @@
-// Gain tables (docs/synthesis.md#verification, docs/cli.md#exit-codes-and-errors): interpolation exact at grid points, JSON round trip with the docs/cli.md#exit-codes-and-errors
-// keys, shape validation of corrupt files, the four output files, and gains.h compiling with the
-// system C compiler (cc -std=c99 -Wall -Werror) and agreeing with the C++ interpolation.
+// Gain tables (docs/synthesis.md#verification, docs/cli.md#exit-codes-and-errors): interpolation
+// exact at grid points, JSON round trip with the docs/cli.md#exit-codes-and-errors keys, shape
+// validation of corrupt files, the four output files, and gains.h compiling with the system C
+// compiler (cc -std=c99 -Wall -Werror) and agreeing with the C++ interpolation.
 #include "gyrosyn/synthesis/gain_table.h"
 #include "gyrosyn/formats/gain_files.h"
 

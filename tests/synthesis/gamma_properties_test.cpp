@@ -1,6 +1,7 @@
-// Properties of the guaranteed cost γ (docs/synthesis.md#the-lmis): orderings between structures, rates and grids,
-// the exactness of the `paper` structure's end-point certificate, independence of the scaling,
-// warm starts, and the frozen-speed H2 and LQR bounds (SLICOT Lyapunov/Riccati as oracles).
+// Properties of the guaranteed cost γ (docs/synthesis.md#the-lmis): orderings between structures,
+// rates and grids, the exactness of the `paper` structure's end-point certificate, independence of
+// the scaling, warm starts, and the frozen-speed H2 and LQR bounds (SLICOT Lyapunov/Riccati as
+// oracles).
 #include <cmath>
 #include <string>
 
@@ -92,7 +93,8 @@ TEST(GammaPropertiesTest, GammaDoesNotDependOnTheStateScaling) {
 
 // Frozen speed is an admissible trajectory: at each grid point the closed loop with K(p_k) is
 // stable and its squared H2 norm trace(Bwᵀ P Bw) (P from the Lyapunov equation) is ≤ γ, which
-// in turn is ≥ the pointwise LQR optimum trace(Bwᵀ P_lqr Bw) (docs/synthesis.md#the-lmis lower bound).
+// in turn is ≥ the pointwise LQR optimum trace(Bwᵀ P_lqr Bw) (docs/synthesis.md#the-lmis lower
+// bound).
 TEST(GammaPropertiesTest, GammaBoundsTheFrozenSpeedH2CostAndExceedsTheLqrBound) {
   const model::LpvPlant plant = testing::MakeModalTestPlant(2, 1);
   const SynthesisOptions opts = Grid(4);

@@ -1,5 +1,6 @@
-// Job files (docs/formats.md#job-files): defaults, every key, TOML/JSON equivalence, path resolution, overrides, and
-// one test per kind of bad input (message names file, line, key and rule).
+// Job files (docs/formats.md#job-files): defaults, every key, TOML/JSON equivalence, path
+// resolution, overrides, and one test per kind of bad input (message names file, line, key and
+// rule).
 #include "gyrosyn/jobs/job.h"
 
 #include <cstdio>

@@ -1,5 +1,5 @@
-// Gain-scheduled LMIs (docs/synthesis.md#the-lmis): sizes, SDPA export solved by CSDP, LMI certificates, gains,
-// bad input.
+// Gain-scheduled LMIs (docs/synthesis.md#the-lmis): sizes, SDPA export solved by CSDP, LMI
+// certificates, gains, bad input.
 #include <cmath>
 #include <random>
 #include <string>
@@ -37,8 +37,9 @@ BlockCounts CountBlocks(const solvers::SdpProblem& sdp, int lmi1_dim, int lmi2_d
   return counts;
 }
 
-// The default problem's sizes (docs/solvers.md#the-structured-fast-path-fast-fast-barrier): 3 modes per plane, 2 bearings → n = 12, nu = 4,
-// nq = 8, 21 grid points: 262 variables, 42 blocks of 24 and 21 of 16.
+// The default problem's sizes (docs/solvers.md#the-structured-fast-path-fast-fast-barrier): 3 modes
+// per plane, 2 bearings → n = 12, nu = 4, nq = 8, 21 grid points: 262 variables, 42 blocks of 24
+// and 21 of 16.
 TEST(LmiTest, VariableAndBlockCountsOfTheDefaultSizedProblem) {
   const model::LpvPlant plant = testing::MakeModalTestPlant(3, 2);
   SynthesisOptions opts;  // defaults: 21 points, affine, physical
@@ -137,7 +138,8 @@ struct Config {
 
 class LmiCsdpTest : public ::testing::TestWithParam<Config> {};
 
-// Our γ (fast path) equals CSDP's optimal value on the exported SDPA problem (docs/synthesis.md#the-lmis, issue 4).
+// Our γ (fast path) equals CSDP's optimal value on the exported SDPA problem
+// (docs/synthesis.md#the-lmis, issue 4).
 TEST_P(LmiCsdpTest, FastGammaEqualsCsdpOnExportedProblem) {
   const Config config = GetParam();
   const model::LpvPlant plant = testing::MakeModalTestPlant(config.modes_per_plane, 2);

@@ -2,7 +2,8 @@
 //
 // r modes per plane with ω_i² (the first one negative: an unstable AMB mode), modal damping,
 // nb bearings per plane; state order x = [ξ_h(r); ξ̇_h(r); ξ_v(r); ξ̇_v(r)] as for ReduceRotor,
-// gyro coupling ξ̈_h += p G ξ̇_v, ξ̈_v −= p Gᵀ ξ̇_h (skew A1 on the velocities, docs/model.md#plane-reduction).
+// gyro coupling ξ̈_h += p G ξ̇_v, ξ̈_v −= p Gᵀ ξ̇_h (skew A1 on the velocities,
+// docs/model.md#plane-reduction).
 #pragma once
 
 #include <cmath>

@@ -1,6 +1,7 @@
-// Frozen-speed LQ designs (docs/synthesis.md#the-lmis lower bound, docs/synthesis.md#verification: observer and conventional controller):
-// analytic scalar oracles, Riccati residuals and stability on the MBC500 stand-in, γ ≥ γ_lb;
-// the Riccati path on dense speed grids, on a 40-state plant, and through `gyrosyn synth`.
+// Frozen-speed LQ designs (docs/synthesis.md#the-lmis lower bound, docs/synthesis.md#verification:
+// observer and conventional controller): analytic scalar oracles, Riccati residuals and stability
+// on the MBC500 stand-in, γ ≥ γ_lb; the Riccati path on dense speed grids, on a 40-state plant, and
+// through `gyrosyn synth`.
 #include "gyrosyn/synthesis/lq.h"
 
 #include <algorithm>
@@ -418,7 +419,8 @@ TEST(LqRiccatiTest, SynthOn101PointGridSucceeds) {
   for (const std::string& b : bounds) EXPECT_EQ(b, bounds.front());
 }
 
-// γ is an upper bound over all admissible speed trajectories, frozen ones included (docs/synthesis.md#the-lmis).
+// γ is an upper bound over all admissible speed trajectories, frozen ones included
+// (docs/synthesis.md#the-lmis).
 class LowerBoundVsGammaTest
     : public ::testing::TestWithParam<std::tuple<LyapunovStructure, GammaMode>> {};
 

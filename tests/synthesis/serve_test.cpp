@@ -61,7 +61,8 @@ TEST(ServeTest, DefaultJobGivesTheCliGamma) {
   EXPECT_EQ(health->status, 200);
   EXPECT_EQ(Body(health).value("workers", 0), 1);
 
-  const std::string id = Submit(*c, json::object());  // the default job of docs/formats.md#job-files
+  const std::string id =
+      Submit(*c, json::object());  // the default job of docs/formats.md#job-files
   const json status = WaitFor(*c, id, IsFinal, 300);
   ASSERT_EQ(status.value("status", ""), "done") << status.dump();
   EXPECT_EQ(status.at("attempts"), 1);

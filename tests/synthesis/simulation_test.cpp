@@ -262,7 +262,8 @@ TEST(Simulation, DivergenceVerdictAgreesWithFrozenEigenvalues) {
     EXPECT_EQ(fr.all_stable, k.expect_stable) << k.controller.name;
     EXPECT_EQ(!r.diverged, fr.all_stable) << k.controller.name << ": " << r.message;
     if (r.diverged) {
-      EXPECT_LT(r.diverged_time, 1.0);  // open-loop poles of ~200–440 s⁻¹ (docs/model.md#shipped-rotors)
+      EXPECT_LT(r.diverged_time,
+                1.0);  // open-loop poles of ~200–440 s⁻¹ (docs/model.md#shipped-rotors)
       EXPECT_NEAR(r.diverged_speed, o.p0 + o.acceleration * r.diverged_time, 1e-9);
       EXPECT_NE(r.message.find("diverged at t = "), std::string::npos);
       EXPECT_NEAR(r.final_time, r.diverged_time, 1e-12);

@@ -34,8 +34,9 @@ inline const model::LpvPlant& DesignPlant() {
   return plant;
 }
 
-/// A gain table on `plant` whose rows are LQR + Kalman designs at `speeds` (docs/synthesis.md#the-lmis, docs/synthesis.md#verification
-/// weights), with the conventional LQ controller at `lq_speed`. Throws on a Riccati failure.
+/// A gain table on `plant` whose rows are LQR + Kalman designs at `speeds`
+/// (docs/synthesis.md#the-lmis, docs/synthesis.md#verification weights), with the conventional LQ
+/// controller at `lq_speed`. Throws on a Riccati failure.
 inline GainTable LqDesignTable(const model::LpvPlant& plant, const std::vector<double>& speeds,
                                double lq_speed = kConventionalSpeed) {
   GainTable t;

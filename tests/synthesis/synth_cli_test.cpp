@@ -1,6 +1,7 @@
 // `gyrosyn synth` / `gyrosyn verify` end to end on small configurations (r = 2, grid 3): exit
-// codes (0 / 1 computation failed / 2 bad input), files written only on success, docs/cli.md#exit-codes-and-errors keys,
-// job file + flag precedence, verify re-running from the file alone.
+// codes (0 / 1 computation failed / 2 bad input), files written only on success,
+// docs/cli.md#exit-codes-and-errors keys, job file + flag precedence, verify re-running from the
+// file alone.
 #include <sys/wait.h>
 
 #include <cstdio>

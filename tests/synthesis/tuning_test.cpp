@@ -178,8 +178,8 @@ TEST(TuneWeightsTest, AnImpossibleCurrentLimitFindsNoFeasibleWeights) {
   EXPECT_EQ(static_cast<int>(r.history.size()), r.nlopt_calls);
 }
 
-// γ / bound ≥ 1 (docs/synthesis.md#the-lmis: the pointwise LQR bound is a lower bound) at every evaluation, and
-// Nelder–Mead (penalty) keeps the best no worse than the start.
+// γ / bound ≥ 1 (docs/synthesis.md#the-lmis: the pointwise LQR bound is a lower bound) at every
+// evaluation, and Nelder–Mead (penalty) keeps the best no worse than the start.
 TEST(TuneWeightsTest, GammaObjectiveIsAtLeastOneAndNeverWorseThanTheStart) {
   JobSpec job = SmallJob();
   job.tuning.objective = TuningObjective::kGamma;

@@ -1,6 +1,6 @@
-// Verification (docs/synthesis.md#verification): the dense grid, the closed-loop construction (separation principle),
-// stability of the reduced closed loop at every dense speed, loud spillover reporting, the LMI
-// scan, and --certify refinement.
+// Verification (docs/synthesis.md#verification): the dense grid, the closed-loop construction
+// (separation principle), stability of the reduced closed loop at every dense speed, loud spillover
+// reporting, the LMI scan, and --certify refinement.
 #include "gyrosyn/synthesis/verification.h"
 #include "gyrosyn/formats/verification_files.h"
 
@@ -168,7 +168,8 @@ TEST(VerificationTest, InstabilityOfTheFullModelIsReportedLoudly) {
   EXPECT_FALSE(rep.reduced_stable);
   EXPECT_FALSE(rep.full_stable);
   EXPECT_EQ(rep.full_unstable_speeds.size(), rep.points.size());
-  EXPECT_GT(rep.full_max_real, 200.0);  // the 211 s⁻¹ rigid-body pole (docs/model.md#shipped-rotors)
+  EXPECT_GT(rep.full_max_real,
+            200.0);  // the 211 s⁻¹ rigid-body pole (docs/model.md#shipped-rotors)
   EXPECT_FALSE(rep.passed());
   EXPECT_THAT(rep.Report(), HasSubstr("WARNING: SPILLOVER"));
   EXPECT_THAT(rep.Report(), HasSubstr("verdict: FAILED"));

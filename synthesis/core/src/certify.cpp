@@ -1,4 +1,5 @@
-// --certify: refine the synthesis grid where the dense LMI check fails (docs/synthesis.md#verification).
+// --certify: refine the synthesis grid where the dense LMI check fails
+// (docs/synthesis.md#verification).
 #include <algorithm>
 #include <cmath>
 #include <sstream>

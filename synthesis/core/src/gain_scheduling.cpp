@@ -1,6 +1,6 @@
-// Gain-scheduled LQ synthesis from parameter-dependent LMIs (docs/synthesis.md#the-lmis). The LMIs themselves are
-// built in lmi_structure.cpp as a structured LMI problem; here they are exported, solved and read
-// back.
+// Gain-scheduled LQ synthesis from parameter-dependent LMIs (docs/synthesis.md#the-lmis). The LMIs
+// themselves are built in lmi_structure.cpp as a structured LMI problem; here they are exported,
+// solved and read back.
 #include "gyrosyn/synthesis/gain_scheduling.h"
 
 #include <algorithm>

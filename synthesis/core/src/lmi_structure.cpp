@@ -1,4 +1,5 @@
-// The gain-scheduled LMIs of docs/synthesis.md#the-lmis as a structured LMI problem (see lmi_structure.h).
+// The gain-scheduled LMIs of docs/synthesis.md#the-lmis as a structured LMI problem (see
+// lmi_structure.h).
 #include "lmi_structure.h"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
-// Internal: the gain-scheduled LMIs of docs/synthesis.md#the-lmis as a structured LMI problem over the matrix
-// variables (X0, XP, Y0, YP, Z), in scaled coordinates x̃ = T x. Not a public header.
+// Internal: the gain-scheduled LMIs of docs/synthesis.md#the-lmis as a structured LMI problem over
+// the matrix variables (X0, XP, Y0, YP, Z), in scaled coordinates x̃ = T x. Not a public header.
 //
 // Scaled data: Ã(θ) = T (A0 + θ pmax A1) T⁻¹, B̃ = T B, Q̃h = Qh T⁻¹, B̃w = T Bw; the variables
 // are X̃ = T X T, Ỹ = Y T (so K = Y X⁻¹ = Ỹ X̃⁻¹ T), Z = Dz Z̃ Dz with Dz the column norms of
@@ -16,8 +16,8 @@
 //   LMI1 = blkdiag(0, I, R⁻¹) + He([−Ã; Q̃h; 0] X̃(θ) E0ᵀ) + He([−B̃; 0; I] Ỹ(θ) E0ᵀ)
 //          + He(½θ̇ E0 X̃P E0ᵀ),                                   E0 = [I; 0; 0],
 //   LMI2 = [[0, (B̃w Dz⁻¹)ᵀ], [B̃w Dz⁻¹, 0]] + He(½ E_Z Z̃ E_Zᵀ) + He(½ E_X X̃(θ) E_Xᵀ).
-// The strict LMIs (≻ 0) of docs/synthesis.md#the-lmis are posed as ⪰ 0; the barrier solvers return strictly
-// interior points.
+// The strict LMIs (≻ 0) of docs/synthesis.md#the-lmis are posed as ⪰ 0; the barrier solvers return
+// strictly interior points.
 #pragma once
 
 #include <vector>
@@ -45,8 +45,8 @@ struct GainScheduledStructure {
   std::vector<int> xp_positions_h, xp_positions_v;  ///< paper only: state indices of ξ_h, ξ_v
 };
 
-/// Synthesis speeds of docs/synthesis.md#the-lmis: `grid_points` equally spaced in [0, pmax] plus extra_speeds,
-/// sorted, duplicates (within 1e-12·pmax) removed.
+/// Synthesis speeds of docs/synthesis.md#the-lmis: `grid_points` equally spaced in [0, pmax] plus
+/// extra_speeds, sorted, duplicates (within 1e-12·pmax) removed.
 std::vector<double> SynthesisSpeeds(const model::LpvPlant& plant, const SynthesisOptions& opts);
 
 /// Validates plant and options (std::invalid_argument naming the field and rule) and builds the

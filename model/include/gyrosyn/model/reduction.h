@@ -40,8 +40,8 @@ PlaneModel ModalPlane(const RotorModel& rotor, int plane, int modes);
 /// range (1 ≤ r ≤ 2n).
 LpvPlant ReduceRotor(const RotorModel& rotor, ReductionMethod method, int modes_per_plane);
 
-/// Conventional method ([6], docs/model.md): balanced truncation of the full model at fixed speed p,
-/// unstable part kept whole (SLICOT AB09MD), to `order` states in total.
+/// Conventional method ([6], docs/model.md): balanced truncation of the full model at fixed speed
+/// p, unstable part kept whole (SLICOT AB09MD), to `order` states in total.
 LpvPlant ReduceConventional(const RotorModel& rotor, double p, int order);
 
 }  // namespace gyrosyn::model

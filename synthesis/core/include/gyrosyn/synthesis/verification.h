@@ -1,4 +1,5 @@
-// Verification of a gain-scheduled design (docs/synthesis.md#verification), always run and always reported:
+// Verification of a gain-scheduled design (docs/synthesis.md#verification), always run and always
+// reported:
 //   (1) LMI1/LMI2 minimum eigenvalues (CheckLmis) on a dense grid of (grid_points − 1)·10 + 1
 //       equally spaced speeds in [0, pmax] (the affine structure certifies grid points only);
 //   (2) closed-loop eigenvalues of the reduced plant with the observer-based controller;
@@ -115,9 +116,10 @@ std::vector<std::string> CheckStoredQuantities(const GainTable& table,
 VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant* full,
                                    const VerificationOptions& vopts = {});
 
-/// --certify (docs/synthesis.md#verification): solve; where the dense LMI check finds violations between grid points,
-/// add the worst speed of each violating stretch to SynthesisOptions::extra_speeds and re-solve
-/// warm-started, until the check passes or `max_rounds` re-solves were made.
+/// --certify (docs/synthesis.md#verification): solve; where the dense LMI check finds violations
+/// between grid points, add the worst speed of each violating stretch to
+/// SynthesisOptions::extra_speeds and re-solve warm-started, until the check passes or `max_rounds`
+/// re-solves were made.
 struct CertifiedSynthesis {
   SynthesisResult result;    ///< the last solve
   SynthesisOptions options;  ///< with the added extra_speeds

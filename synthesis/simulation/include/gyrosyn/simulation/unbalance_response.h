@@ -1,6 +1,7 @@
-// Frozen-speed unbalance response in the frequency domain (docs/model.md#unbalance, docs/synthesis.md): for each speed p the
-// closed loop [x; x̂] of the FULL model with the observer-based controller at p (see
-// simulation.h; the LQ controller is LTI) is driven by the steady rotating unbalance (ṗ = 0):
+// Frozen-speed unbalance response in the frequency domain (docs/model.md#unbalance,
+// docs/synthesis.md): for each speed p the closed loop [x; x̂] of the FULL model with the
+// observer-based controller at p (see simulation.h; the LQ controller is LTI) is driven by the
+// steady rotating unbalance (ṗ = 0):
 //   f_h = U p² cos(p t + φ0) = Re{F_h e^{jpt}},  f_v = −U p² sin(p t + φ0) = Re{F_v e^{jpt}},
 //   F_h = U p² e^{jφ0},  F_v = j U p² e^{jφ0}
 // (the force turns with the spin, from v towards h, and drives the forward whirl; docs/model.md).
