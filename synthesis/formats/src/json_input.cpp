@@ -116,10 +116,6 @@ nlohmann::json ParseJsonInput(std::string_view text, const std::string& source, 
   }
 }
 
-std::string ReadInputFile(const std::string& path, const std::string& what, std::size_t max_bytes) {
-  return model::ReadInputFile(path, what, max_bytes);
-}
-
 nlohmann::json ReadJsonInputFile(const std::string& path, const std::string& what,
                                  std::size_t max_bytes) {
   return ParseJsonInput(ReadInputFile(path, what, max_bytes), path);

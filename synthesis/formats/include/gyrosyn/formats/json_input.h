@@ -35,10 +35,9 @@ constexpr std::size_t kMaxInputFileBytes = model::kMaxInputFileBytes;
 nlohmann::json ParseJsonInput(std::string_view text, const std::string& source,
                               int max_depth = kJsonMaxDepth);
 
-/// The bytes of a regular file of at most `max_bytes` bytes. `what` names the file's role in
-/// messages ("job file" → "PATH: cannot read job file: no such file").
-std::string ReadInputFile(const std::string& path, const std::string& what,
-                          std::size_t max_bytes = kMaxInputFileBytes);
+/// The bytes of a regular file of at most `max_bytes` bytes (gyrosyn/model/input_file.h: the
+/// one reader of user files, rotor files included).
+using model::ReadInputFile;
 
 /// ReadInputFile + ParseJsonInput (source = path).
 nlohmann::json ReadJsonInputFile(const std::string& path, const std::string& what,
