@@ -134,6 +134,37 @@ TEST(Iso14839, PeakMatchesDenseBruteForceSweep) {
   }
 }
 
+TEST(Iso14839, HessenbergSolveMatchesAComplexLu) {
+  // A non-normal 30-state loop with 4 inputs: the Hessenberg elimination (pivoting between
+  // adjacent rows) against a full complex LU of λI − A, continuous and sampled, near and away
+  // from the eigenvalues.
+  std::srand(7);
+  SensitivityLoop loop;
+  loop.A = Eigen::MatrixXd::Random(30, 30) * 40.0;
+  loop.A.diagonal().array() -= 200.0;
+  loop.B = Eigen::MatrixXd::Random(30, 4);
+  loop.C = Eigen::MatrixXd::Random(4, 30);
+  const Eigen::VectorXcd poles = loop.A.eigenvalues();
+  for (double Ts : {0.0, 1e-4}) {
+    loop.sample_time = Ts;
+    std::vector<double> omegas = {0.0, 1.0, 37.0, 1e3, 2e4, std::abs(poles(0).imag()),
+                                  std::abs(poles(5).imag())};
+    for (double w : omegas) {
+      const Complex lambda = Ts > 0.0 ? std::polar(1.0, w * Ts) : Complex(0.0, w);
+      Eigen::MatrixXcd M = -loop.A.cast<Complex>();
+      M.diagonal().array() += lambda;
+      Eigen::MatrixXcd ref = loop.C.cast<Complex>() * M.lu().solve(loop.B.cast<Complex>());
+      ref.diagonal().array() += 1.0;
+      const Eigen::MatrixXcd S = SensitivityAt(loop, w);
+      EXPECT_LE((S - ref).norm(), 1e-11 * ref.norm()) << "Ts " << Ts << ", ω " << w;
+    }
+    const std::vector<double> mag = SensitivityMagnitude(loop, 2, omegas);
+    for (size_t k = 0; k < omegas.size(); ++k) {
+      EXPECT_DOUBLE_EQ(mag[k], std::abs(SensitivityAt(loop, omegas[k])(2, 2)));
+    }
+  }
+}
+
 TEST(Iso14839, PeakResolvesAVeryLightlyDampedMode) {
   // The flexible mode (ζ ≈ 1e-4) is hardly controlled: |S| has a narrow resonance there that
   // a plain 20-points-per-decade grid would miss.

@@ -22,10 +22,61 @@ Complex LambdaOf(const SensitivityLoop& loop, double omega) {
   return {0.0, omega};
 }
 
+/// S(λ) = I + C (λI − A)⁻¹ B by the Hessenberg method (Laub 1981, as SLICOT TB05AD): A = Q H Qᵀ
+/// once, then each frequency solves (λI − H) X = QᵀB by Gaussian elimination with partial
+/// pivoting between adjacent rows, O(m² nu) instead of a complex LU's O(m³).
+class DirectSensitivity {
+ public:
+  explicit DirectSensitivity(const SensitivityLoop& loop) : sample_time_(loop.sample_time) {
+    const Eigen::Index m = loop.A.rows();
+    if (m == 0) {
+      qtb_ = loop.B;
+      cq_ = loop.C;
+      h_.resize(0, 0);
+      return;
+    }
+    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(loop.A);
+    h_ = hd.matrixH();
+    const Eigen::MatrixXd q = hd.matrixQ();
+    qtb_ = q.transpose() * loop.B;
+    cq_ = loop.C * q;
+  }
+
+  Eigen::MatrixXcd At(double omega) const {
+    const Complex lambda = sample_time_ > 0.0 ? std::polar(1.0, omega * sample_time_)
+                                              : Complex(0.0, omega);
+    const Eigen::Index m = h_.rows(), nu = qtb_.cols();
+    // Row-major so that the row operations of the elimination run along contiguous memory.
+    Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> M(m, m + nu);
+    M.leftCols(m) = -h_.cast<Complex>();
+    M.leftCols(m).diagonal().array() += lambda;
+    M.rightCols(nu) = qtb_.cast<Complex>();
+    for (Eigen::Index k = 0; k + 1 < m; ++k) {
+      if (std::norm(M(k + 1, k)) > std::norm(M(k, k))) M.row(k).swap(M.row(k + 1));
+      if (M(k + 1, k) == 0.0) continue;
+      const Complex l = M(k + 1, k) / M(k, k);
+      M.row(k + 1).tail(m + nu - k - 1) -= l * M.row(k).tail(m + nu - k - 1);
+      M(k + 1, k) = 0.0;
+    }
+    Eigen::MatrixXcd X = M.rightCols(nu);
+    for (Eigen::Index k = m - 1; k >= 0; --k) {
+      for (Eigen::Index j = k + 1; j < m; ++j) X.row(k) -= M(k, j) * X.row(j);
+      X.row(k) /= M(k, k);
+    }
+    Eigen::MatrixXcd S = cq_.cast<Complex>() * X;
+    S.diagonal().array() += 1.0;
+    return S;
+  }
+
+ private:
+  double sample_time_;
+  Eigen::MatrixXd h_, qtb_, cq_;
+};
+
 /// Evaluates |S_jj| at λ(ω), modal when the eigenvectors are well conditioned.
 class SensitivityEvaluator {
  public:
-  explicit SensitivityEvaluator(const SensitivityLoop& loop) : loop_(loop) {
+  explicit SensitivityEvaluator(const SensitivityLoop& loop) : loop_(loop), exact_(loop) {
     const int m = static_cast<int>(loop.A.rows());
     const int nu = loop.inputs();
     Eigen::EigenSolver<Eigen::MatrixXd> es(loop.A, true);
@@ -34,19 +85,48 @@ class SensitivityEvaluator {
       eig_ok_ = false;
       return;
     }
-    poles_ = es.eigenvalues();
-    const Eigen::MatrixXcd V = es.eigenvectors();
-    Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
+    // Real arithmetic throughout: A P = P D with D block diagonal (a 2×2 block [[u, v], [−v, u]]
+    // for the pair u ± iv, whose eigenvectors are P_j ± i P_{j+1}); then the rows of V⁻¹ for
+    // the pair are ½(q_j ∓ i q_{j+1}), q the rows of P⁻¹, and one real LU replaces a complex one.
+    // The columns are scaled to unit eigenvectors (as eigenvectors() does; the residues do not
+    // depend on it, the condition estimate below does).
+    Eigen::MatrixXd P = es.pseudoEigenvectors();
+    const Eigen::MatrixXd D = es.pseudoEigenvalueMatrix();
+    poles_.resize(m);
+    for (int i = 0; i < m; ++i) {
+      if (i + 1 < m && D(i + 1, i) != 0.0) {
+        poles_(i) = Complex(D(i, i), D(i, i + 1));
+        poles_(i + 1) = std::conj(poles_(i));
+        const double norm = P.middleCols(i, 2).norm();
+        if (norm > 0.0) P.middleCols(i, 2) /= norm;
+        ++i;
+      } else {
+        poles_(i) = D(i, i);
+        const double norm = P.col(i).norm();
+        if (norm > 0.0) P.col(i) /= norm;
+      }
+    }
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu(P);
     const double rcond = lu.rcond();
     if (!(rcond > kModalRcond)) {
       direct_ = true;
       return;
     }
-    const Eigen::MatrixXcd W = lu.solve(loop.B.cast<Complex>());  // (m×nu)
-    const Eigen::MatrixXcd CV = loop.C.cast<Complex>() * V;       // (nu×m)
+    const Eigen::MatrixXd W = lu.solve(loop.B);  // P⁻¹ B (m×nu)
+    const Eigen::MatrixXd CP = loop.C * P;       // (nu×m)
     residues_.resize(m, nu);
-    for (int j = 0; j < nu; ++j) {
-      for (int i = 0; i < m; ++i) residues_(i, j) = CV(j, i) * W(i, j);
+    for (int i = 0; i < m; ++i) {
+      if (poles_(i).imag() != 0.0 && i + 1 < m) {
+        for (int j = 0; j < nu; ++j) {
+          const Complex r =
+              0.5 * Complex(CP(j, i), CP(j, i + 1)) * Complex(W(i, j), -W(i + 1, j));
+          residues_(i, j) = r;
+          residues_(i + 1, j) = std::conj(r);
+        }
+        ++i;
+      } else {
+        for (int j = 0; j < nu; ++j) residues_(i, j) = CP(j, i) * W(i, j);
+      }
     }
   }
 
@@ -56,33 +136,53 @@ class SensitivityEvaluator {
 
   double Axis(int j, double omega) {
     ++evaluations_;
-    const Complex lambda = LambdaOf(loop_, omega);
-    if (direct_) return std::abs(SensitivityAt(loop_, omega)(j, j));
-    Complex s = 1.0;
-    for (Eigen::Index i = 0; i < poles_.size(); ++i) s += residues_(i, j) / (lambda - poles_(i));
-    return std::abs(s);
+    if (direct_) return std::abs(exact_.At(omega)(j, j));
+    Reciprocals(omega);
+    const Complex s = 1.0 + (residues_.col(j).array() * recip_.array()).sum();
+    return std::sqrt(std::norm(s));
   }
   Eigen::VectorXd All(double omega) {
     const int nu = loop_.inputs();
     Eigen::VectorXd v(nu);
+    ++evaluations_;
     if (direct_) {
-      ++evaluations_;
-      const Eigen::MatrixXcd S = SensitivityAt(loop_, omega);
+      const Eigen::MatrixXcd S = exact_.At(omega);
       for (int j = 0; j < nu; ++j) v(j) = std::abs(S(j, j));
       return v;
     }
-    for (int j = 0; j < nu; ++j) v(j) = Axis(j, omega);
-    evaluations_ -= nu - 1;
+    // One reciprocal per pole serves every axis: S_jj = 1 + Σ_i r_ij / (λ − λ_i).
+    Reciprocals(omega);
+    s_.noalias() = residues_.transpose() * recip_;
+    for (int j = 0; j < nu; ++j) v(j) = std::sqrt(std::norm(1.0 + s_(j)));
     return v;
   }
   int evaluations() const { return evaluations_; }
+  /// S by the Hessenberg solve (the reported peak values; the modal form only locates them).
+  const DirectSensitivity& exact() const { return exact_; }
 
  private:
   const SensitivityLoop& loop_;
+  DirectSensitivity exact_;
   bool direct_ = false;
   bool eig_ok_ = true;
+  /// recip_(i) = 1 / (λ(ω) − λ_i), by conj(d)/|d|² (d ≠ 0: the loop is stable, so no pole
+  /// lies on the imaginary axis or the unit circle where λ(ω) runs; std::complex division
+  /// would call the overflow-guarded __divdc3, the bulk of the check's time).
+  void Reciprocals(double omega) {
+    const Complex lambda = LambdaOf(loop_, omega);
+    recip_.resize(poles_.size());
+    for (Eigen::Index i = 0; i < poles_.size(); ++i) {
+      const double re = lambda.real() - poles_(i).real();
+      const double im = lambda.imag() - poles_(i).imag();
+      const double inv = 1.0 / (re * re + im * im);
+      recip_(i) = Complex(re * inv, -im * inv);
+    }
+  }
+
   Eigen::VectorXcd poles_;
   Eigen::MatrixXcd residues_;
+  Eigen::VectorXcd recip_;
+  Eigen::VectorXcd s_;
   int evaluations_ = 0;
 };
 
@@ -180,22 +280,15 @@ SensitivityLoop ObserverSensitivityLoop(const Eigen::MatrixXd& closed_loop,
 }
 
 Eigen::MatrixXcd SensitivityAt(const SensitivityLoop& loop, double omega) {
-  const Eigen::Index m = loop.A.rows();
-  const Complex lambda = LambdaOf(loop, omega);
-  Eigen::MatrixXcd M = -loop.A.cast<Complex>();
-  M.diagonal().array() += lambda;
-  const Eigen::MatrixXcd X = M.partialPivLu().solve(loop.B.cast<Complex>());
-  Eigen::MatrixXcd S = loop.C.cast<Complex>() * X;
-  S.diagonal().array() += 1.0;
-  (void)m;
-  return S;
+  return DirectSensitivity(loop).At(omega);
 }
 
 std::vector<double> SensitivityMagnitude(const SensitivityLoop& loop, int axis,
                                          const std::vector<double>& omegas) {
+  const DirectSensitivity direct(loop);
   std::vector<double> out;
   out.reserve(omegas.size());
-  for (double w : omegas) out.push_back(std::abs(SensitivityAt(loop, w)(axis, axis)));
+  for (double w : omegas) out.push_back(std::abs(direct.At(w)(axis, axis)));
   return out;
 }
 
@@ -271,7 +364,7 @@ SensitivityPeaks SensitivityPeak(const SensitivityLoop& loop,
       }
     }
     // The reported value by a direct solve (the modal form only located it).
-    const double direct = std::abs(SensitivityAt(loop, best_w)(j, j));
+    const double direct = std::abs(eval.exact().At(best_w)(j, j));
     ++out.evaluations;
     out.axes[j] = {direct, best_w};
     if (j == 0 || direct > out.peak) {

@@ -62,7 +62,8 @@ struct SensitivityLoop {
 SensitivityLoop ObserverSensitivityLoop(const Eigen::MatrixXd& closed_loop,
                                         const Eigen::MatrixXd& truth_B, const Eigen::MatrixXd& K);
 
-/// S(λ(ω)) by a direct complex LU solve (nu×nu).
+/// S(λ(ω)) (nu×nu) by a direct solve: Hessenberg reduction of A, then Gaussian elimination
+/// with partial pivoting on λI − H (backward stable; O(m²) per frequency once A is reduced).
 Eigen::MatrixXcd SensitivityAt(const SensitivityLoop& loop, double omega);
 
 struct SensitivityPeakOptions {
@@ -89,7 +90,8 @@ struct SensitivityPeaks {
 SensitivityPeaks SensitivityPeak(const SensitivityLoop& loop,
                                  const SensitivityPeakOptions& options = {});
 
-/// |S_jj(λ(ω))| at `omegas` for axis j (direct solves; for plots and tests).
+/// |S_jj(λ(ω))| at `omegas` for axis j (direct solves, one Hessenberg reduction; for plots and
+/// tests).
 std::vector<double> SensitivityMagnitude(const SensitivityLoop& loop, int axis,
                                          const std::vector<double>& omegas);
 
