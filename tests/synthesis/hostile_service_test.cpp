@@ -392,6 +392,12 @@ TEST(HostileServiceTest, JobsBeyondTheResourceLimitsAreRefusedAtSubmission) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 400);
   EXPECT_THAT(Body(r).value("error", ""), HasSubstr("limit of 401 (gyrosyn serve --max-grid)"));
+  // A job may not claim more than the one core a worker has.
+  r = post(json{{"synthesis", {{"threads", 256}}}});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_THAT(Body(r).value("error", ""),
+              HasSubstr("256 threads: this server runs every job on one thread"));
   // 41 nodes on 201 grid points: 2001 dense speeds × order 336.
   r = post(InlineRotorJob(SegmentRotor(40), 201));
   ASSERT_TRUE(r);

@@ -37,6 +37,7 @@ lyapunov = "paper"
 gamma_mode = "paper"
 solver = "csdp"
 certify = true
+threads = 2
 
 [simulation]
 acceleration = 13.05

@@ -246,5 +246,43 @@ TEST_F(SampledDataTest, MaxSampleTimeBracketsTheZoneBLimit) {
   EXPECT_TRUE(r.at_limit.stable);
 }
 
+// The deployment checks share their speeds among threads; every speed is computed alone and
+// combined in order, so the margins are the same bit for bit for 1, 2 and 5 threads, and the
+// bearing box too.
+TEST_F(SampledDataTest, ContinuousChecksAreTheSameForAnyThreadCount) {
+  const GainTable table = ReadGainTable((Dir() / "gains.json").string());
+  const model::RotorModel rotor = model::AssembleRotor(model::DefaultRotorSpec());
+  const model::LpvPlant full = model::FullModel(rotor);
+  std::vector<double> speeds;
+  for (int k = 0; k <= 12; ++k) speeds.push_back(full.pmax * k / 12.0);
+  const ContinuousCheck one =
+      CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, nullptr, 1);
+  ASSERT_TRUE(one.iso.checked);
+  ASSERT_EQ(one.iso.per_speed.size(), speeds.size());
+  const PerturbationSummary box_one = CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr,
+                                                      nullptr, 1);
+  for (int threads : {2, 5}) {
+    SCOPED_TRACE(threads);
+    const ContinuousCheck many = CheckContinuousLoop(table, full, ControllerKind::kGainScheduled,
+                                                     speeds, nullptr, threads);
+    EXPECT_EQ(many.max_real, one.max_real);
+    EXPECT_EQ(many.iso.peak, one.iso.peak);
+    EXPECT_EQ(many.iso.worst_speed, one.iso.worst_speed);
+    ASSERT_EQ(many.iso.per_speed.size(), one.iso.per_speed.size());
+    for (size_t k = 0; k < speeds.size(); ++k) {
+      EXPECT_EQ(many.iso.per_speed[k].peak, one.iso.per_speed[k].peak) << k;
+      EXPECT_EQ(many.iso.per_speed[k].frequency, one.iso.per_speed[k].frequency) << k;
+    }
+    const PerturbationSummary box = CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr,
+                                                    nullptr, threads);
+    ASSERT_EQ(box.corners.size(), box_one.corners.size());
+    for (size_t c = 0; c < box.corners.size(); ++c) {
+      EXPECT_EQ(box.corners[c].gs_iso.peak, box_one.corners[c].gs_iso.peak) << c;
+      EXPECT_EQ(box.corners[c].lq_max_real, box_one.corners[c].lq_max_real) << c;
+    }
+    EXPECT_EQ(box.worst_gs, box_one.worst_gs);
+  }
+}
+
 }  // namespace
 }  // namespace gyrosyn::synthesis

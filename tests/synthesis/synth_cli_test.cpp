@@ -54,6 +54,8 @@ TEST(SynthCliTest, BadFlagsExitTwoWithAMessageAndWriteNothing) {
         Case{"--gamma-mode h2", "--gamma-mode: must be one of"},
         Case{"--method svd", "--method: must be one of"},
         Case{"--solver mosek", "--solver: must be one of"},
+        Case{"--threads 0", "--threads: must be an integer in [1, 256]"},
+        Case{"--threads 257", "--threads: must be an integer in [1, 256]"},
         Case{"--modes-per-plane 0", "--modes-per-plane"},
         Case{"--modes-per-plane 7", "must be an integer in [1, 6]"}, Case{"--grid abc", "grid"},
         Case{"--rotor /nonexistent/rotor.toml", "/nonexistent/rotor.toml"},
@@ -183,6 +185,36 @@ TEST(SynthCliTest, FlagsOverrideTheJobFile) {
   EXPECT_EQ(j["grid"].size(), 3u);       // flag wins
   EXPECT_EQ(j["lyapunov"], "constant");  // job value kept
   EXPECT_EQ(j["modes_per_plane"], 2);
+  fs::remove_all(dir);
+}
+
+// synthesis.threads / --threads parallelises the Newton/Schur matrix assembly with a fixed
+// summation order: γ and the whole Lyapunov solution are the same bit for bit (JSON prints
+// every double with 17 significant digits) for 1 and 2 threads, with the primal-dual and the
+// barrier backends.
+TEST(SynthCliTest, ThreadsGiveTheSameGammaBitForBit) {
+  const fs::path dir = TempDir("threads");
+  for (const char* solver : {"fast", "newton"}) {
+    json ref;
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE(std::string(solver) + ", threads " + std::to_string(threads));
+      const fs::path out = dir / (std::string(solver) + std::to_string(threads));
+      const RunResult r = RunGyrosyn("synth --modes-per-plane 2 --grid 5 --solver " +
+                                     std::string(solver) + " --threads " +
+                                     std::to_string(threads) + " --out '" + out.string() + "'");
+      ASSERT_EQ(r.code, 0) << r.output;
+      json j;
+      std::ifstream(out / "gains.json") >> j;
+      ASSERT_TRUE(j["gamma"].is_number());
+      if (threads == 1) {
+        ref = j;
+        continue;
+      }
+      EXPECT_EQ(j["gamma"].get<double>(), ref["gamma"].get<double>());
+      EXPECT_EQ(j["lyapunov_solution"].dump(), ref["lyapunov_solution"].dump());
+      EXPECT_EQ(j["schedule"].dump(), ref["schedule"].dump());
+    }
+  }
   fs::remove_all(dir);
 }
 

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <exception>
+#include <thread>
 
 #include "gyrosyn/model/state_space.h"
 #include "gyrosyn/synthesis/verification.h"
@@ -66,19 +68,53 @@ std::vector<FieldError> DeploymentSettings::Check() const {
 
 ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
                                     ControllerKind kind, const std::vector<double>& speeds,
-                                    const std::atomic<bool>* cancel) {
+                                    const std::atomic<bool>* cancel, int threads) {
   ContinuousCheck out;
   out.max_real = -std::numeric_limits<double>::infinity();
-  for (double p : speeds) {
-    if (Cancelled(cancel)) {
-      out.iso.checked = false;
-      return out;
+  // Each speed alone (pure functions of the table and the model), shared among the threads by
+  // a counter; the results are combined below in speed order, whatever the thread count.
+  std::vector<SensitivityPeaks> peaks(speeds.size());
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&] {
+    for (size_t k = next++; k < speeds.size() && !failed; k = next++) {
+      if (Cancelled(cancel)) return;
+      Eigen::MatrixXd K;
+      const Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, kind, speeds[k], &K);
+      peaks[k] = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K));
     }
-    Eigen::MatrixXd K;
-    const Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, kind, p, &K);
-    const SensitivityPeaks peaks = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K));
-    out.max_real = std::max(out.max_real, peaks.pole_bound);
-    out.iso.Add(p, peaks);
+  };
+  const int n = std::clamp(threads, 1, static_cast<int>(std::max<size_t>(1, speeds.size())));
+  // An exception in a helper thread is carried to this one (never std::terminate).
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < n; ++t) {
+    pool.emplace_back([&, t] {
+      try {
+        work();
+      } catch (...) {
+        errors[static_cast<size_t>(t)] = std::current_exception();
+        failed = true;
+      }
+    });
+  }
+  try {
+    work();
+  } catch (...) {
+    errors[0] = std::current_exception();
+    failed = true;
+  }
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  if (Cancelled(cancel)) {
+    out.iso.checked = false;
+    return out;
+  }
+  for (size_t k = 0; k < speeds.size(); ++k) {
+    out.max_real = std::max(out.max_real, peaks[k].pole_bound);
+    out.iso.Add(speeds[k], peaks[k]);
   }
   out.stable = out.max_real < 0.0;
   return out;
@@ -211,7 +247,7 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel,
-                                    const PerturbationCorner* nominal) {
+                                    const PerturbationCorner* nominal, int threads) {
   PerturbationSummary out;
   out.ki = ki;
   out.kx = kx;
@@ -230,14 +266,15 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
     corner.kx_scale = kx_scale;
     const model::LpvPlant full = model::FullModel(PerturbBearings(rotor, ki_scale, kx_scale));
     ContinuousCheck gs =
-        CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, cancel);
+        CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, cancel, threads);
     if (Cancelled(cancel)) return PerturbationSummary{};
     corner.gs_stable = gs.stable;
     corner.gs_max_real = gs.max_real;
     corner.gs_iso = gs.iso;
     corner.gs_iso.per_speed.clear();
     if (have_lq) {
-      ContinuousCheck lq = CheckContinuousLoop(table, full, ControllerKind::kLq, speeds, cancel);
+      ContinuousCheck lq =
+          CheckContinuousLoop(table, full, ControllerKind::kLq, speeds, cancel, threads);
       if (Cancelled(cancel)) return PerturbationSummary{};
       corner.lq_stable = lq.stable;
       corner.lq_max_real = lq.max_real;
@@ -268,7 +305,8 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
       DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
   PerturbationCorner nominal;
   const ContinuousCheck gs =
-      CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled, speeds, cancel);
+      CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled, speeds, cancel,
+                          settings.threads);
   if (Cancelled(cancel)) return false;
   table->iso_gs = gs.iso;
   nominal.gs_stable = gs.stable;
@@ -277,7 +315,7 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   nominal.gs_iso.per_speed.clear();
   if (table->lq.K.size() != 0) {
     const ContinuousCheck lq =
-        CheckContinuousLoop(*table, full, ControllerKind::kLq, speeds, cancel);
+        CheckContinuousLoop(*table, full, ControllerKind::kLq, speeds, cancel, settings.threads);
     if (Cancelled(cancel)) return false;
     table->iso_lq = lq.iso;
     nominal.lq_stable = lq.stable;
@@ -298,7 +336,7 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   }
   if (settings.perturb_ki > 0.0 || settings.perturb_kx > 0.0) {
     table->perturbation = CheckBearingBox(*table, rotor, settings.perturb_ki, settings.perturb_kx,
-                                          speeds, cancel, &nominal);
+                                          speeds, cancel, &nominal, settings.threads);
     if (Cancelled(cancel)) return false;
   } else {
     table->perturbation = PerturbationSummary{};

@@ -227,7 +227,9 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
       (settings.deployment.perturb_ki > 0 || settings.deployment.perturb_kx > 0
            ? ", bearing-constant box"
            : ""));
-  if (!RunDeploymentChecks(settings.deployment, rotor, out.full, &table, options.cancel)) {
+  DeploymentSettings deployment = settings.deployment;
+  deployment.threads = settings.synthesis.threads;
+  if (!RunDeploymentChecks(deployment, rotor, out.full, &table, options.cancel)) {
     return stop();
   }
   out.status = Status::Ok();

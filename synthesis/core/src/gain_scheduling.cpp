@@ -89,6 +89,10 @@ std::vector<FieldError> SynthesisOptions::Check() const {
   if (!(rate >= 0.0) || !std::isfinite(rate)) {
     errors.push_back({"synthesis.rate", "must be a finite number ≥ 0, got " + Number(rate)});
   }
+  if (threads < 1 || threads > 256) {
+    errors.push_back({"synthesis.threads",
+                      "must be an integer in [1, 256], got " + std::to_string(threads)});
+  }
   const std::pair<const char*, double> refs[] = {
       {"weights.displacement_ref", weights.displacement_ref},
       {"weights.velocity_ref", weights.velocity_ref},
@@ -206,6 +210,7 @@ SynthesisResult SynthesiseGainScheduled(const model::LpvPlant& plant, const Synt
   if (warm) sdp_options.warm_start = &start;
   sdp_options.progress = opts.progress;
   sdp_options.cancel = opts.cancel;
+  sdp_options.threads = opts.threads;
   // Every backend by name from the solver registry, on the structured problem (native for
   // ipopt, newton, fast and fast-barrier; the external programs get its SDPA form).
   result.solver = solvers::MakeSdpSolver(opts.solver)->Solve(s.problem, sdp_options);

@@ -299,6 +299,10 @@ std::vector<Key> BuildKeys() {
   keys.push_back(IntegerKey("synthesis.grid_points", "--grid",
                             "Synthesis grid points in [0, pmax] (2 … 2001, default 21)",
                             [](J job) -> int& { return job->design.synthesis.grid_points; }));
+  keys.push_back(IntegerKey("synthesis.threads", "--threads",
+                            "Threads of the SDP's Newton/Schur matrix assembly (native solvers; "
+                            "1 … 256, default 1; γ is the same for any count)",
+                            [](J job) -> int& { return job->design.synthesis.threads; }));
   keys.push_back(NumberKey("synthesis.rate", "--rate",
                            "Bound ν on |dp/dt|, rad/s² (≥ 0, default 26.1)",
                            [](J job) -> double& { return job->design.synthesis.rate; }));

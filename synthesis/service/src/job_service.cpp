@@ -157,6 +157,13 @@ std::string ValidateRunnable(const JobSpec& job, const ResolvedRotor& rotor,
                                 std::to_string(limits.max_grid_points) +
                                 " (gyrosyn serve --max-grid)");
   }
+  if (job.design.synthesis.threads != 1) {
+    // The server's --workers are its parallelism: one job never takes more than one core.
+    throw std::invalid_argument(job.Origin("synthesis.threads") + ": " +
+                                std::to_string(job.design.synthesis.threads) +
+                                " threads: this server runs every job on one thread (gyrosyn "
+                                "serve --workers runs jobs side by side); omit the key or set 1");
+  }
   const model::RotorSpec spec = rotor.toml.empty() ? model::DefaultRotorSpec()
                                                    : model::ParseRotorSpec(rotor.toml, rotor_where);
   const std::int64_t nodes = RotorNodes(spec);

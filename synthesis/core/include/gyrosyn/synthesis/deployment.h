@@ -23,6 +23,10 @@ struct DeploymentSettings {
   std::optional<double> sample_time;  ///< Ts, s (0 < Ts ≤ 0.1); unset = continuous only
   double perturb_ki = 0.10;           ///< δ_ki in [0, 0.9]; 0 and δ_kx = 0: no box
   double perturb_kx = 0.20;           ///< δ_kx in [0, 0.9]
+  /// Run control, not a job key of its own: the speeds of every check are shared among this
+  /// many threads (synthesis.threads); each speed is computed alone and the results are
+  /// combined in speed order, so every figure is the same for any count.
+  int threads = 1;
   std::vector<FieldError> Check() const;
 };
 
@@ -42,7 +46,7 @@ struct ContinuousCheck {
 };
 ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
                                     ControllerKind kind, const std::vector<double>& speeds,
-                                    const std::atomic<bool>* cancel = nullptr);
+                                    const std::atomic<bool>* cancel = nullptr, int threads = 1);
 
 /// The discrete controllers at Ts (GS on the table speeds, LQ at lq.p); checks left unrun.
 SampledDesign DiscretiseGainTable(const GainTable& table, double Ts);
@@ -75,7 +79,8 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel = nullptr,
-                                    const PerturbationCorner* nominal = nullptr);
+                                    const PerturbationCorner* nominal = nullptr,
+                                    int threads = 1);
 
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
 /// perturbation), on the dense verification speeds. Returns false when cancelled.

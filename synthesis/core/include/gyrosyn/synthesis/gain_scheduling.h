@@ -68,10 +68,13 @@ struct SynthesisOptions {
   /// objective, gap) and polled for cancellation (status kCancelled). Passed to the SDP solver.
   std::function<void(const solvers::SdpProgress&)> progress;
   const std::atomic<bool>* cancel = nullptr;
+  /// Threads of the native backends' Newton/Schur matrix assembly (SdpOptions::threads, 1 …
+  /// 256); run control too: γ is bit-identical for any count.
+  int threads = 1;
   /// Broken rules, fields named by their job keys: "synthesis.grid_points" (2 … kMaxGridPoints),
   /// "synthesis.rate" (finite ≥ 0), "weights.*" (finite > 0), "synthesis.solver" (a registered
-  /// solver), "synthesis.extra_speeds" (finite ≥ 0), "synthesis.lq_speed" (finite ≥ 0). Empty =
-  /// valid.
+  /// solver), "synthesis.extra_speeds" (finite ≥ 0), "synthesis.lq_speed" (finite ≥ 0),
+  /// "synthesis.threads" (1 … 256). Empty = valid.
   std::vector<FieldError> Check() const;
   /// Throws std::invalid_argument with the first broken rule of Check().
   void Validate() const;
