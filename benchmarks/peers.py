@@ -25,6 +25,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -86,7 +87,9 @@ def run(cmd, timeout, cwd=None):
     os.close(fd)
     cmd = ["/usr/bin/time", "-f", "%M", "-o", peak_file] + list(cmd)
     with tempfile.TemporaryFile() as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.DEVNULL, cwd=cwd, env=env)
+        # Own process group: a timeout kills the program, not only the time wrapper.
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.DEVNULL, cwd=cwd, env=env,
+                                start_new_session=True)
         deadline = start + timeout
         status, usage = 0, None
         while True:
@@ -94,7 +97,10 @@ def run(cmd, timeout, cwd=None):
             if pid != 0:
                 break
             if time.monotonic() > deadline:
-                proc.kill()
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
                 pid, status, usage = os.wait4(proc.pid, 0)
                 status = -9
                 break
@@ -313,6 +319,10 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
             diff = abs(r["objective"] - ref_obj) / max(1.0, abs(ref_obj)) \
                 if r["objective"] == r["objective"] and ref_obj == ref_obj else float("nan")
             b = blas["gyrosyn"] if r["kind"] in ("gyrosyn", "synth") else blas.get(r["kind"], "")
+            if r["code"] == -9:  # killed at the time bound: no CPU figure, no ratio
+                out.append(f"| {r['label']} | {b} | {r['status']} | — | — | — | > {timeout:.0f} | "
+                           f"{r['wall']:.3f} | — | — |")
+                continue
             out.append(f"| {r['label']} | {b} | {r['status']} | {r['objective']:.10g} | "
                        f"{diff:.1e} | {r['iterations']} | {r['cpu']:.3f} [{r['cpu_min']:.3f}–"
                        f"{r['cpu_max']:.3f}] | {r['wall']:.3f} | {r['peak']:.0f} | "

@@ -6,11 +6,10 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
-#include <exception>
-#include <thread>
 
 #include "gyrosyn/model/state_space.h"
 #include "gyrosyn/synthesis/verification.h"
+#include "parallel_for.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -74,40 +73,11 @@ ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlan
   // Each speed alone (pure functions of the table and the model), shared among the threads by
   // a counter; the results are combined below in speed order, whatever the thread count.
   std::vector<SensitivityPeaks> peaks(speeds.size());
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  auto work = [&] {
-    for (size_t k = next++; k < speeds.size() && !failed; k = next++) {
-      if (Cancelled(cancel)) return;
-      Eigen::MatrixXd K;
-      const Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, kind, speeds[k], &K);
-      peaks[k] = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K));
-    }
-  };
-  const int n = std::clamp(threads, 1, static_cast<int>(std::max<size_t>(1, speeds.size())));
-  // An exception in a helper thread is carried to this one (never std::terminate).
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) {
-    pool.emplace_back([&, t] {
-      try {
-        work();
-      } catch (...) {
-        errors[static_cast<size_t>(t)] = std::current_exception();
-        failed = true;
-      }
-    });
-  }
-  try {
-    work();
-  } catch (...) {
-    errors[0] = std::current_exception();
-    failed = true;
-  }
-  for (std::thread& t : pool) t.join();
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  internal::ParallelFor(threads, speeds.size(), cancel, [&](size_t k) {
+    Eigen::MatrixXd K;
+    const Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, kind, speeds[k], &K);
+    peaks[k] = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K));
+  });
   if (Cancelled(cancel)) {
     out.iso.checked = false;
     return out;

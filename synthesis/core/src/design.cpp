@@ -81,6 +81,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
   VerificationOptions vopts;
   vopts.cancel = options.cancel;
+  vopts.threads = settings.synthesis.threads;
   DesignOutcome out;
   auto stop = [&out] {
     out.status = Status::Failure(StatusCode::kCancelled, "cancelled");

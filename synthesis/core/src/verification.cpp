@@ -8,6 +8,8 @@
 
 #include "gyrosyn/model/state_space.h"
 
+#include "parallel_for.h"
+
 namespace gyrosyn::synthesis {
 namespace {
 
@@ -175,13 +177,11 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
   rep.full_max_real = rep.full_checked ? -std::numeric_limits<double>::infinity() : 0.0;
   rep.lq_full_max_real = rep.lq_checked ? -std::numeric_limits<double>::infinity() : 0.0;
 
-  for (size_t k = 0; k < speeds.size(); ++k) {
-    if (vopts.cancel != nullptr && vopts.cancel->load()) {
-      rep.cancelled = true;
-      return rep;
-    }
+  // Every speed alone (shared among vopts.threads threads), combined below in speed order.
+  std::vector<SpeedVerification> points(speeds.size());
+  internal::ParallelFor(vopts.threads, speeds.size(), vopts.cancel, [&](size_t k) {
     const double p = speeds[k];
-    SpeedVerification pt;
+    SpeedVerification& pt = points[k];
     pt.p = p;
     pt.lmi1_min_eig = scan.lmi1_min_eig[k];
     pt.lmi2_min_eig = scan.lmi2_min_eig[k];
@@ -189,16 +189,27 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
     const Eigen::MatrixXd L = table.ObserverGainAt(p);
     // (2) reduced plant with the scheduled observer-based controller.
     pt.reduced_max_real = model::MaxRealPart(ObserverClosedLoop(plant, p, plant, p, K, L));
-    if (!(pt.reduced_max_real < 0.0)) rep.reduced_unstable_speeds.push_back(p);
-    rep.reduced_max_real = std::max(rep.reduced_max_real, pt.reduced_max_real);
     // (3) full model, scheduled controller and the LTI LQ controller.
     if (full != nullptr) {
       pt.full_max_real = model::MaxRealPart(ObserverClosedLoop(*full, p, plant, p, K, L));
-      if (!(pt.full_max_real < 0.0)) rep.full_unstable_speeds.push_back(p);
-      rep.full_max_real = std::max(rep.full_max_real, pt.full_max_real);
       if (have_lq) {
         pt.lq_full_max_real = model::MaxRealPart(
             ObserverClosedLoop(*full, p, plant, table.lq.p, table.lq.K, table.lq.L));
+      }
+    }
+  });
+  if (vopts.cancel != nullptr && vopts.cancel->load()) {
+    rep.cancelled = true;
+    return rep;
+  }
+  for (const SpeedVerification& pt : points) {
+    const double p = pt.p;
+    if (!(pt.reduced_max_real < 0.0)) rep.reduced_unstable_speeds.push_back(p);
+    rep.reduced_max_real = std::max(rep.reduced_max_real, pt.reduced_max_real);
+    if (full != nullptr) {
+      if (!(pt.full_max_real < 0.0)) rep.full_unstable_speeds.push_back(p);
+      rep.full_max_real = std::max(rep.full_max_real, pt.full_max_real);
+      if (have_lq) {
         if (!(pt.lq_full_max_real < 0.0)) rep.lq_unstable_speeds.push_back(p);
         rep.lq_full_max_real = std::max(rep.lq_full_max_real, pt.lq_full_max_real);
       }

@@ -33,6 +33,9 @@ struct VerificationOptions {
   /// Polled once per speed when set; when raised the scan / verification stops early and says
   /// `cancelled` (its numbers are then incomplete and must not be used).
   const std::atomic<bool>* cancel = nullptr;
+  /// Threads the dense speeds of checks 2 and 3 are shared among (each speed alone, combined in
+  /// speed order: the report is the same for any count).
+  int threads = 1;
 };
 
 /// (grid_points − 1)·density + 1 equally spaced speeds in [0, pmax] (ends exact).
