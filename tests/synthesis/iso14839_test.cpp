@@ -147,8 +147,8 @@ TEST(Iso14839, HessenbergSolveMatchesAComplexLu) {
   const Eigen::VectorXcd poles = loop.A.eigenvalues();
   for (double Ts : {0.0, 1e-4}) {
     loop.sample_time = Ts;
-    std::vector<double> omegas = {0.0, 1.0, 37.0, 1e3, 2e4, std::abs(poles(0).imag()),
-                                  std::abs(poles(5).imag())};
+    std::vector<double> omegas = {
+        0.0, 1.0, 37.0, 1e3, 2e4, std::abs(poles(0).imag()), std::abs(poles(5).imag())};
     for (double w : omegas) {
       const Complex lambda = Ts > 0.0 ? std::polar(1.0, w * Ts) : Complex(0.0, w);
       Eigen::MatrixXcd M = -loop.A.cast<Complex>();

@@ -259,12 +259,12 @@ TEST_F(SampledDataTest, ContinuousChecksAreTheSameForAnyThreadCount) {
       CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, nullptr, 1);
   ASSERT_TRUE(one.iso.checked);
   ASSERT_EQ(one.iso.per_speed.size(), speeds.size());
-  const PerturbationSummary box_one = CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr,
-                                                      nullptr, 1);
+  const PerturbationSummary box_one =
+      CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr, nullptr, 1);
   for (int threads : {2, 5}) {
     SCOPED_TRACE(threads);
-    const ContinuousCheck many = CheckContinuousLoop(table, full, ControllerKind::kGainScheduled,
-                                                     speeds, nullptr, threads);
+    const ContinuousCheck many =
+        CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, nullptr, threads);
     EXPECT_EQ(many.max_real, one.max_real);
     EXPECT_EQ(many.iso.peak, one.iso.peak);
     EXPECT_EQ(many.iso.worst_speed, one.iso.worst_speed);
@@ -273,8 +273,8 @@ TEST_F(SampledDataTest, ContinuousChecksAreTheSameForAnyThreadCount) {
       EXPECT_EQ(many.iso.per_speed[k].peak, one.iso.per_speed[k].peak) << k;
       EXPECT_EQ(many.iso.per_speed[k].frequency, one.iso.per_speed[k].frequency) << k;
     }
-    const PerturbationSummary box = CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr,
-                                                    nullptr, threads);
+    const PerturbationSummary box =
+        CheckBearingBox(table, rotor, 0.1, 0.2, speeds, nullptr, nullptr, threads);
     ASSERT_EQ(box.corners.size(), box_one.corners.size());
     for (size_t c = 0; c < box.corners.size(); ++c) {
       EXPECT_EQ(box.corners[c].gs_iso.peak, box_one.corners[c].gs_iso.peak) << c;

@@ -199,9 +199,9 @@ TEST(SynthCliTest, ThreadsGiveTheSameGammaBitForBit) {
     for (int threads : {1, 2}) {
       SCOPED_TRACE(std::string(solver) + ", threads " + std::to_string(threads));
       const fs::path out = dir / (std::string(solver) + std::to_string(threads));
-      const RunResult r = RunGyrosyn("synth --modes-per-plane 2 --grid 5 --solver " +
-                                     std::string(solver) + " --threads " +
-                                     std::to_string(threads) + " --out '" + out.string() + "'");
+      const RunResult r =
+          RunGyrosyn("synth --modes-per-plane 2 --grid 5 --solver " + std::string(solver) +
+                     " --threads " + std::to_string(threads) + " --out '" + out.string() + "'");
       ASSERT_EQ(r.code, 0) << r.output;
       json j;
       std::ifstream(out / "gains.json") >> j;

@@ -274,9 +274,8 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   const std::vector<double> speeds =
       DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
   PerturbationCorner nominal;
-  const ContinuousCheck gs =
-      CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled, speeds, cancel,
-                          settings.threads);
+  const ContinuousCheck gs = CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled,
+                                                 speeds, cancel, settings.threads);
   if (Cancelled(cancel)) return false;
   table->iso_gs = gs.iso;
   nominal.gs_stable = gs.stable;

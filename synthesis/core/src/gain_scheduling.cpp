@@ -90,8 +90,8 @@ std::vector<FieldError> SynthesisOptions::Check() const {
     errors.push_back({"synthesis.rate", "must be a finite number ≥ 0, got " + Number(rate)});
   }
   if (threads < 1 || threads > 256) {
-    errors.push_back({"synthesis.threads",
-                      "must be an integer in [1, 256], got " + std::to_string(threads)});
+    errors.push_back(
+        {"synthesis.threads", "must be an integer in [1, 256], got " + std::to_string(threads)});
   }
   const std::pair<const char*, double> refs[] = {
       {"weights.displacement_ref", weights.displacement_ref},

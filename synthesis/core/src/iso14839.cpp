@@ -43,8 +43,8 @@ class DirectSensitivity {
   }
 
   Eigen::MatrixXcd At(double omega) const {
-    const Complex lambda = sample_time_ > 0.0 ? std::polar(1.0, omega * sample_time_)
-                                              : Complex(0.0, omega);
+    const Complex lambda =
+        sample_time_ > 0.0 ? std::polar(1.0, omega * sample_time_) : Complex(0.0, omega);
     const Eigen::Index m = h_.rows(), nu = qtb_.cols();
     // Row-major so that the row operations of the elimination run along contiguous memory.
     Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> M(m, m + nu);
@@ -118,8 +118,7 @@ class SensitivityEvaluator {
     for (int i = 0; i < m; ++i) {
       if (poles_(i).imag() != 0.0 && i + 1 < m) {
         for (int j = 0; j < nu; ++j) {
-          const Complex r =
-              0.5 * Complex(CP(j, i), CP(j, i + 1)) * Complex(W(i, j), -W(i + 1, j));
+          const Complex r = 0.5 * Complex(CP(j, i), CP(j, i + 1)) * Complex(W(i, j), -W(i + 1, j));
           residues_(i, j) = r;
           residues_(i + 1, j) = std::conj(r);
         }

@@ -79,8 +79,7 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel = nullptr,
-                                    const PerturbationCorner* nominal = nullptr,
-                                    int threads = 1);
+                                    const PerturbationCorner* nominal = nullptr, int threads = 1);
 
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
 /// perturbation), on the dense verification speeds. Returns false when cancelled.
