@@ -329,7 +329,6 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
                        f"{r['ratio']:.2f} |")
         return out
 
-    summary = []
     for label, path, extra in problems:
         d = os.path.join(work, "run_" + os.path.basename(path))
         os.makedirs(d, exist_ok=True)
@@ -355,21 +354,21 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
                      + (f" (m = {m.group(1) or m.group(2)})" if m else "") + "\n")
         lines.extend(fmt_rows(rows, ref_obj))
         lines.append("")
-        best = max((r for r in rows if r["kind"] == "gyrosyn"), key=lambda r: r["ratio"])
-        summary.append((label, best["label"], best["ratio"], best["cpu"],
-                        next(r["cpu"] for r in rows if r["label"] == "csdp")))
 
         if extra is not None:
             # Whole synthesis processes against CSDP on the export; threads 2 vs 1.
             sd = os.path.join(work, "synth_" + os.path.basename(path))
+            out_dirs = {"synth --solver fast": sd + "_f", "synth (ipopt, the default)": sd + "_i",
+                        "synth --solver fast --threads 2": sd + "_t"}
             cmds = [
                 ("synth --solver fast", "synth",
-                 [gyrosyn, "synth", "--solver", "fast", "--out", sd + "_f"] + extra, d),
-                ("synth (ipopt, the default)", "synth",
-                 [gyrosyn, "synth", "--out", sd + "_i"] + extra, d),
-                ("synth --solver fast --threads 2", "synth",
-                 [gyrosyn, "synth", "--solver", "fast", "--threads", "2", "--out", sd + "_t"]
+                 [gyrosyn, "synth", "--solver", "fast", "--out", out_dirs["synth --solver fast"]]
                  + extra, d),
+                ("synth (ipopt, the default)", "synth",
+                 [gyrosyn, "synth", "--out", out_dirs["synth (ipopt, the default)"]] + extra, d),
+                ("synth --solver fast --threads 2", "synth",
+                 [gyrosyn, "synth", "--solver", "fast", "--threads", "2", "--out",
+                  out_dirs["synth --solver fast --threads 2"]] + extra, d),
                 ("sdp --solver fast --threads 2", "gyrosyn",
                  [gyrosyn, "sdp", path, "--solver", "fast", "--threads", "2", "--json"], d),
                 ("csdp", "csdp", [programs["csdp"], path], d),
@@ -380,9 +379,7 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
                     r["status"] = {0: "written", 1: "written (verdict: unstable)"}.get(
                         r["code"], f"exit {r['code']}")
                     try:
-                        with open(os.path.join(cmds[[c[0] for c in cmds].index(r["label"])][2][
-                                cmds[[c[0] for c in cmds].index(r["label"])][2].index("--out")
-                                + 1], "gains.json")) as f:
+                        with open(os.path.join(out_dirs[r["label"]], "gains.json")) as f:
                             g = json.load(f)
                         r["objective"] = float(g["gamma"])
                         r["iterations"] = g.get("solver", {}).get("iterations", "")
@@ -394,11 +391,6 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
                          "counts both threads' CPU, so its gain shows in the wall column.\n")
             lines.extend(fmt_rows(rows, ref_obj))
             lines.append("")
-            for r in rows:
-                if r["label"] != "csdp":
-                    summary.append((label + " (" + r["label"] + ")", r["label"], r["ratio"],
-                                    r["cpu"], next(x["cpu"] for x in rows if x["label"] ==
-                                                   "csdp")))
             one = next(x for x in rows if x["label"] == "synth --solver fast")
             two = next(x for x in rows if x["label"] == "synth --solver fast --threads 2")
             lines.append(f"Threads: `synth --solver fast` wall {one['wall']:.3f} s with 1 "

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "gyrosyn/model/state_space.h"
 #include "gyrosyn/synthesis/verification.h"
@@ -34,6 +35,32 @@ Eigen::MatrixXd ContinuousLoopMatrix(const GainTable& table, const model::LpvPla
 
 bool Passes(const SampledCheck& c, IsoZone max_zone) {
   return c.checked && c.stable && static_cast<int>(c.iso.zone) <= static_cast<int>(max_zone);
+}
+
+// Both controllers (LQ only if the table has one) on `full` at `speeds`, into `corner` (its
+// margins without the per-speed lists); the whole margins in *gs_iso / *lq_iso when given.
+// False when cancelled.
+bool CheckCorner(const GainTable& table, const model::LpvPlant& full,
+                 const std::vector<double>& speeds, const std::atomic<bool>* cancel, int threads,
+                 PerturbationCorner* corner, IsoMargin* gs_iso = nullptr,
+                 IsoMargin* lq_iso = nullptr) {
+  auto run = [&](ControllerKind kind, bool* stable, double* max_real, IsoMargin* iso,
+                 IsoMargin* whole) {
+    ContinuousCheck c = CheckContinuousLoop(table, full, kind, speeds, cancel, threads);
+    if (Cancelled(cancel)) return false;
+    *stable = c.stable;
+    *max_real = c.max_real;
+    if (whole != nullptr) *whole = c.iso;
+    *iso = std::move(c.iso);
+    iso->per_speed.clear();
+    return true;
+  };
+  if (!run(ControllerKind::kGainScheduled, &corner->gs_stable, &corner->gs_max_real,
+           &corner->gs_iso, gs_iso)) {
+    return false;
+  }
+  return table.lq.K.size() == 0 || run(ControllerKind::kLq, &corner->lq_stable,
+                                       &corner->lq_max_real, &corner->lq_iso, lq_iso);
 }
 
 std::string MarginLine(const char* label, const IsoMargin& m, int inputs) {
@@ -225,7 +252,6 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
   for (double si : {-1.0, 1.0}) {
     for (double sx : {-1.0, 1.0}) scales.push_back({1.0 + si * ki, 1.0 + sx * kx});
   }
-  const bool have_lq = table.lq.K.size() != 0;
   for (const auto& [ki_scale, kx_scale] : scales) {
     if (nominal != nullptr && ki_scale == 1.0 && kx_scale == 1.0) {
       out.corners.push_back(*nominal);
@@ -235,22 +261,7 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
     corner.ki_scale = ki_scale;
     corner.kx_scale = kx_scale;
     const model::LpvPlant full = model::FullModel(PerturbBearings(rotor, ki_scale, kx_scale));
-    ContinuousCheck gs =
-        CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, cancel, threads);
-    if (Cancelled(cancel)) return PerturbationSummary{};
-    corner.gs_stable = gs.stable;
-    corner.gs_max_real = gs.max_real;
-    corner.gs_iso = gs.iso;
-    corner.gs_iso.per_speed.clear();
-    if (have_lq) {
-      ContinuousCheck lq =
-          CheckContinuousLoop(table, full, ControllerKind::kLq, speeds, cancel, threads);
-      if (Cancelled(cancel)) return PerturbationSummary{};
-      corner.lq_stable = lq.stable;
-      corner.lq_max_real = lq.max_real;
-      corner.lq_iso = lq.iso;
-      corner.lq_iso.per_speed.clear();
-    }
+    if (!CheckCorner(table, full, speeds, cancel, threads, &corner)) return PerturbationSummary{};
     out.corners.push_back(corner);
   }
   auto worse = [](const IsoMargin& a, double a_re, const IsoMargin& b, double b_re) {
@@ -274,23 +285,9 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   const std::vector<double> speeds =
       DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
   PerturbationCorner nominal;
-  const ContinuousCheck gs = CheckContinuousLoop(*table, full, ControllerKind::kGainScheduled,
-                                                 speeds, cancel, settings.threads);
-  if (Cancelled(cancel)) return false;
-  table->iso_gs = gs.iso;
-  nominal.gs_stable = gs.stable;
-  nominal.gs_max_real = gs.max_real;
-  nominal.gs_iso = gs.iso;
-  nominal.gs_iso.per_speed.clear();
-  if (table->lq.K.size() != 0) {
-    const ContinuousCheck lq =
-        CheckContinuousLoop(*table, full, ControllerKind::kLq, speeds, cancel, settings.threads);
-    if (Cancelled(cancel)) return false;
-    table->iso_lq = lq.iso;
-    nominal.lq_stable = lq.stable;
-    nominal.lq_max_real = lq.max_real;
-    nominal.lq_iso = lq.iso;
-    nominal.lq_iso.per_speed.clear();
+  if (!CheckCorner(*table, full, speeds, cancel, settings.threads, &nominal, &table->iso_gs,
+                   &table->iso_lq)) {
+    return false;
   }
   if (settings.sample_time) {
     table->sampled = DiscretiseGainTable(*table, *settings.sample_time);

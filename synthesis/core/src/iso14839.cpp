@@ -17,8 +17,9 @@ constexpr double kPi = 3.14159265358979323846;
 /// trusted and every frequency is evaluated by a direct solve.
 constexpr double kModalRcond = 1e-9;
 
-Complex LambdaOf(const SensitivityLoop& loop, double omega) {
-  if (loop.sample_time > 0.0) return std::polar(1.0, omega * loop.sample_time);
+/// λ(ω): jω, or e^{jωTs} for a sampled loop.
+Complex LambdaOf(double sample_time, double omega) {
+  if (sample_time > 0.0) return std::polar(1.0, omega * sample_time);
   return {0.0, omega};
 }
 
@@ -43,8 +44,7 @@ class DirectSensitivity {
   }
 
   Eigen::MatrixXcd At(double omega) const {
-    const Complex lambda =
-        sample_time_ > 0.0 ? std::polar(1.0, omega * sample_time_) : Complex(0.0, omega);
+    const Complex lambda = LambdaOf(sample_time_, omega);
     const Eigen::Index m = h_.rows(), nu = qtb_.cols();
     // Row-major so that the row operations of the elimination run along contiguous memory.
     Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> M(m, m + nu);
@@ -168,7 +168,7 @@ class SensitivityEvaluator {
   /// lies on the imaginary axis or the unit circle where λ(ω) runs; std::complex division
   /// would call the overflow-guarded __divdc3, the bulk of the check's time).
   void Reciprocals(double omega) {
-    const Complex lambda = LambdaOf(loop_, omega);
+    const Complex lambda = LambdaOf(loop_.sample_time, omega);
     recip_.resize(poles_.size());
     for (Eigen::Index i = 0; i < poles_.size(); ++i) {
       const double re = lambda.real() - poles_(i).real();
