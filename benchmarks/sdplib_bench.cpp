@@ -33,6 +33,8 @@
 #include "gyrosyn/solvers/sdpa_format.h"
 #include "gyrosyn/solvers/solver_registry.h"
 
+#include "bench_util.h"
+
 namespace {
 
 using gyrosyn::solvers::SdpResult;
@@ -46,15 +48,7 @@ const std::map<std::string, double> kKnownOptimum = {
     {"hinf4", 274.764},     {"hinf5", 363.0},      {"hinf6", 449.0},
 };
 
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
+using gyrosyn::bench::Split;
 
 std::string Format(const char* fmt, double v) {
   char buf[64];

@@ -29,17 +29,11 @@
 #include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/solvers/structured_lmi.h"
 
+#include "bench_util.h"
+
 namespace {
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
+using gyrosyn::bench::Split;
 
 double CpuSeconds() {
   struct rusage usage;

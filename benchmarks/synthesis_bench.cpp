@@ -30,19 +30,13 @@
 #include "gyrosyn/solvers/solver_registry.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
 
+#include "bench_util.h"
+
 namespace {
 
 using gyrosyn::solvers::SdpStatus;
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
+using gyrosyn::bench::Split;
 
 struct Run {
   std::string solver, status;
