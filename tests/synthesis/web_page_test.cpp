@@ -243,15 +243,36 @@ class Browser {
     return v.is_string() ? v.get<std::string>() : "";
   }
 
-  /// A mouse click in the middle of the element, as a user makes it.
-  bool Click(const std::string& selector) {
-    const json box = Eval("(() => { const e = document.querySelector(" + json(selector).dump() +
-                          "); if (!e) return null; e.scrollIntoView({block: 'center'});"
-                          " const r = e.getBoundingClientRect();"
-                          " return {x: r.left + r.width / 2, y: r.top + r.height / 2}; })()");
-    if (!box.is_object()) {
-      ADD_FAILURE() << "no element " << selector << " to click";
-      return false;
+  /// A mouse click in the middle of the element, as a user makes it. The page may still be
+  /// laying out (a list that fills in moves the forms beside it), so the click waits (bounded)
+  /// until the element has kept its place for one poll and is the one under that point.
+  bool Click(const std::string& selector, double timeout = 10.0) {
+    const std::string where =
+        "(() => { const e = document.querySelector(" + json(selector).dump() +
+        "); if (!e) return null; e.scrollIntoView({block: 'center'});"
+        " const r = e.getBoundingClientRect();"
+        " const x = r.left + r.width / 2, y = r.top + r.height / 2;"
+        " const hit = document.elementFromPoint(x, y);"
+        " return {x, y, hit: !!hit && (hit === e || e.contains(hit))}; })()";
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout);
+    json box = Eval(where);
+    while (true) {
+      if (!box.is_object()) {
+        ADD_FAILURE() << "no element " << selector << " to click";
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      const json again = Eval(where);
+      if (again.is_object() && again["hit"] == true && again["x"] == box["x"] &&
+          again["y"] == box["y"]) {
+        break;
+      }
+      if (Clock::now() > deadline) {
+        ADD_FAILURE() << selector << " did not keep still under the pointer within " << timeout
+                      << " s (last " << again.dump() << ")";
+        return false;
+      }
+      box = again;
     }
     for (const char* type : {"mousePressed", "mouseReleased"}) {
       Page("Input.dispatchMouseEvent", {{"type", type},
@@ -264,10 +285,14 @@ class Browser {
   }
 
   /// Focuses the field, clears it and types `text` into it.
+  /// A test failure when the field does not hold `text` afterwards.
   void Type(const std::string& selector, const std::string& text) {
     Eval("(() => { const e = document.querySelector(" + json(selector).dump() +
          "); e.focus(); e.value = ''; })()");
     Page("Input.insertText", {{"text", text}});
+    const json value = Eval("(document.querySelector(" + json(selector).dump() +
+                            ") || {}).value");
+    EXPECT_EQ(value, json(text)) << "typing into " << selector;
   }
 
   /// Picks an option of a <select> (there is no keyboard-free way; the change event fires as
@@ -474,7 +499,11 @@ TEST_F(WebPageTest, BadJobShowsTheServersMessage) {
       << expected;
 
   browser_->Navigate(base_ + "/");
-  ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#job-text')", 20, "the form"));
+  // The catalog fills the quick form's lists and moves the file form beside it: wait for it.
+  ASSERT_TRUE(browser_->WaitUntil(
+      "document.querySelector('#job-text') && "
+      "document.querySelector('#quick-solver option[value=fast]')",
+      20, "the forms with the solver list"));
   browser_->Type("#job-text", toml);
   ASSERT_TRUE(browser_->Click("#submit-file"));
   ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#submit-error').textContent !== ''", 20,
@@ -520,7 +549,11 @@ TEST_F(WebPageTest, HtmlInARotorNameIsShownAsText) {
                     {"synthesis", {{"grid_points", 5}, {"solver", "fast"}}}};
 
   browser_->Navigate(base_ + "/");
-  ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#job-text')", 20, "the form"));
+  // The catalog fills the quick form's lists and moves the file form beside it: wait for it.
+  ASSERT_TRUE(browser_->WaitUntil(
+      "document.querySelector('#job-text') && "
+      "document.querySelector('#quick-solver option[value=fast]')",
+      20, "the forms with the solver list"));
   browser_->Type("#job-text", job.dump(2));
   ASSERT_TRUE(browser_->Click("#submit-file"));
   ASSERT_TRUE(browser_->WaitUntil("location.pathname.startsWith('/jobs/')", 20, "the job page"));
