@@ -166,7 +166,7 @@ class RunCommand : public Command {
       } else {
         fs::copy_file(job.rotor, rotor_file, fs::copy_options::overwrite_existing);
       }
-      std::cout << "== " << run.title << " → " << run.dir.string() << "\n";
+      std::cout << "== " << run.title << " → " << run.dir.string() << "\n" << std::flush;
       RunSteps(job, rotor_file, &run);
     }
 
@@ -184,7 +184,7 @@ class RunCommand : public Command {
     auto step = [&](const std::string& name, const std::vector<std::string>& args,
                     const std::string& stdout_path = "", int verdict_code = 0) {
       if (!run->failed_step.empty()) return;
-      std::cout << "-- " << name << "\n";
+      std::cout << "-- " << name << "\n" << std::flush;
       const int code = RunSelf(args, stdout_path, verdict_code);
       if (code != 0 && code != verdict_code) {
         run->failed_step = name;

@@ -42,7 +42,10 @@ class SynthCommand : public Command {
     options.certify_rounds = certify_rounds_;
     options.output_grid = output_grid_;
     options.export_sdpa = export_sdpa_;
-    options.log = [](const std::string& line) { std::cout << "gyrosyn synth: " << line << "\n"; };
+    // Flushed: a long run piped to a file or a batch log shows where it is.
+    options.log = [](const std::string& line) {
+      std::cout << "gyrosyn synth: " << line << "\n" << std::flush;
+    };
     const SynthesisJobOutcome outcome = RunSynthesisJob(job, options);
     if (!outcome.ok()) return Fail(outcome.status.message());
     std::cout << outcome.Summary();

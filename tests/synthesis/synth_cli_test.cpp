@@ -170,6 +170,26 @@ TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
   fs::remove_all(dir);
 }
 
+TEST(SynthCliTest, ProgressLinesArriveWhileTheJobRuns) {
+  // Piped to a file or a batch log, stdout is block-buffered: each progress line must be
+  // flushed, so the first one is readable before the job has written its files.
+  const fs::path dir = TempDir("progress");
+  const std::string cmd = "'" + std::string(GYROSYN_EXECUTABLE) + "' synth" + kSmall +
+                          " --solver fast --out '" + dir.string() + "' 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char line[4096] = {0};
+  ASSERT_NE(std::fgets(line, sizeof line, pipe), nullptr);
+  const bool written_before = fs::exists(dir / "gains.json");
+  std::string rest;
+  while (std::fgets(line + 0, sizeof line, pipe) != nullptr) rest += line;
+  const int status = ::pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << rest;
+  EXPECT_FALSE(written_before) << "the first progress line came only after the files";
+  EXPECT_TRUE(fs::exists(dir / "gains.json"));
+  fs::remove_all(dir);
+}
+
 TEST(SynthCliTest, FlagsOverrideTheJobFile) {
   const fs::path dir = TempDir("override");
   const fs::path job = dir / "job.toml";
