@@ -68,4 +68,27 @@ void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const
             double* work, const int* lwork, int* info, std::size_t jobvl_len,
             std::size_t jobvr_len);
 
+/// LAPACK: diagonal scaling and/or permutation that balances a general real matrix.
+void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi,
+             double* scale, int* info, std::size_t job_len);
+
+/// LAPACK: reduction to upper Hessenberg form A = Q H Qᵀ (Householder, blocked), and Q itself.
+void dgehrd_(const int* n, const int* ilo, const int* ihi, double* a, const int* lda, double* tau,
+             double* work, const int* lwork, int* info);
+void dorghr_(const int* n, const int* ilo, const int* ihi, double* a, const int* lda,
+             const double* tau, double* work, const int* lwork, int* info);
+
+/// LAPACK: real Schur form T = Zᵀ H Z of a Hessenberg matrix (COMPZ = 'V': Z accumulates onto
+/// the Q given on entry).
+void dhseqr_(const char* job, const char* compz, const int* n, const int* ilo, const int* ihi,
+             double* h, const int* ldh, double* wr, double* wi, double* z, const int* ldz,
+             double* work, const int* lwork, int* info, std::size_t job_len, std::size_t compz_len);
+
+/// LAPACK: eigenvectors of a quasi-triangular T (HOWMNY = 'B': back-transformed by the Z given
+/// in VR), blocked.
+void dtrevc3_(const char* side, const char* howmny, int* select, const int* n, const double* t,
+              const int* ldt, double* vl, const int* ldvl, double* vr, const int* ldvr,
+              const int* mm, int* m, double* work, const int* lwork, int* info,
+              std::size_t side_len, std::size_t howmny_len);
+
 }  // extern "C"

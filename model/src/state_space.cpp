@@ -591,6 +591,71 @@ double MaxRealPart(const Eigen::MatrixXd& A) {
   return Eigenvalues(A)(0).real();
 }
 
+Eigen::VectorXd BalancingScale(const Eigen::MatrixXd& A) {
+  assert(A.rows() == A.cols());
+  const int n = static_cast<int>(A.rows());
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(n);
+  if (n == 0) return scale;
+  Eigen::MatrixXd a = A;
+  int ilo = 0, ihi = 0, info = 0;
+  dgebal_("S", &n, a.data(), &n, &ilo, &ihi, scale.data(), &info, kOne);
+  if (info != 0 || !scale.allFinite()) return Eigen::VectorXd::Ones(n);
+  return scale;
+}
+
+HessenbergEigen HessenbergAndEigen(const Eigen::MatrixXd& A, bool eigen) {
+  assert(A.rows() == A.cols());
+  const int n = static_cast<int>(A.rows());
+  HessenbergEigen out;
+  out.wr.resize(n);
+  out.wi.resize(n);
+  if (n == 0) {
+    out.ok = true;
+    out.H.resize(0, 0);
+    out.Q.resize(0, 0);
+    out.V.resize(0, 0);
+    return out;
+  }
+  const int one = 1;
+  int info = 0;
+  // Workspace: one query per routine, the largest serves all.
+  Eigen::MatrixXd a = A;
+  Eigen::VectorXd tau(std::max(1, n - 1));
+  double q_hrd = 0.0, q_ghr = 0.0, q_hqr = 0.0, q_trevc = 0.0;
+  int lwork = -1;
+  dgehrd_(&n, &one, &n, a.data(), &n, tau.data(), &q_hrd, &lwork, &info);
+  dorghr_(&n, &one, &n, a.data(), &n, tau.data(), &q_ghr, &lwork, &info);
+  int mm = n, m = 0;
+  dhseqr_("S", "V", &n, &one, &n, a.data(), &n, out.wr.data(), out.wi.data(), a.data(), &n, &q_hqr,
+          &lwork, &info, kOne, kOne);
+  dtrevc3_("R", "B", nullptr, &n, a.data(), &n, nullptr, &one, a.data(), &n, &mm, &m, &q_trevc,
+           &lwork, &info, kOne, kOne);
+  lwork = std::max({n, static_cast<int>(q_hrd), static_cast<int>(q_ghr), static_cast<int>(q_hqr),
+                    static_cast<int>(q_trevc), 3 * n});
+  std::vector<double> work(static_cast<size_t>(lwork));
+
+  dgehrd_(&n, &one, &n, a.data(), &n, tau.data(), work.data(), &lwork, &info);
+  out.H = a.triangularView<Eigen::Upper>();
+  for (int i = 0; i + 1 < n; ++i) out.H(i + 1, i) = a(i + 1, i);
+  dorghr_(&n, &one, &n, a.data(), &n, tau.data(), work.data(), &lwork, &info);
+  out.Q = std::move(a);
+  if (!eigen) {
+    out.ok = true;
+    out.wr.resize(0);
+    out.wi.resize(0);
+    return out;
+  }
+  Eigen::MatrixXd t = out.H;
+  out.V = out.Q;
+  dhseqr_("S", "V", &n, &one, &n, t.data(), &n, out.wr.data(), out.wi.data(), out.V.data(), &n,
+          work.data(), &lwork, &info, kOne, kOne);
+  if (info != 0) return out;
+  dtrevc3_("R", "B", nullptr, &n, t.data(), &n, nullptr, &one, out.V.data(), &n, &mm, &m,
+           work.data(), &lwork, &info, kOne, kOne);
+  out.ok = info == 0 && m == n;
+  return out;
+}
+
 std::complex<double> FrequencyResponse(const StateSpace& sys, int output, int input, double omega) {
   const int n = sys.states();
   assert(input >= 0 && input < sys.B.cols());

@@ -603,6 +603,71 @@ TEST(EigenvaluesTest, SortedByRealPartDescending) {
   EXPECT_NEAR(MaxRealPart(A), 2.0, 1e-14);
 }
 
+TEST(HessenbergAndEigenTest, OneReductionGivesHessenbergFormAndEigenpairs) {
+  for (int n : {1, 2, 7, 40}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const MatrixXd A = FixedRandom(n, n, 17u + n);
+    const HessenbergEigen he = HessenbergAndEigen(A);
+    ASSERT_TRUE(he.ok);
+    // A = Q H Qᵀ, Q orthogonal, H zero below the first subdiagonal.
+    EXPECT_LT((he.Q * he.H * he.Q.transpose() - A).norm(), 1e-12 * A.norm() * n);
+    EXPECT_LT((he.Q.transpose() * he.Q - MatrixXd::Identity(n, n)).norm(), 1e-13 * n);
+    for (int j = 0; j < n; ++j)
+      for (int i = j + 2; i < n; ++i) EXPECT_EQ(he.H(i, j), 0.0);
+    // A V = V D in the real form, and the eigenvalues are those of DGEEV (Eigenvalues()).
+    MatrixXd D = MatrixXd::Zero(n, n);
+    for (int i = 0; i < n; ++i) {
+      D(i, i) = he.wr(i);
+      if (he.wi(i) > 0.0) {
+        ASSERT_LT(i + 1, n);
+        EXPECT_EQ(he.wi(i + 1), -he.wi(i));
+        D(i + 1, i + 1) = he.wr(i);
+        D(i, i + 1) = he.wi(i);
+        D(i + 1, i) = -he.wi(i);
+        ++i;
+      }
+    }
+    EXPECT_LT((A * he.V - he.V * D).norm(), 1e-11 * A.norm() * he.V.norm());
+    std::vector<std::complex<double>> mine, lapack;
+    for (int i = 0; i < n; ++i) mine.emplace_back(he.wr(i), he.wi(i));
+    const Eigen::VectorXcd ref = Eigenvalues(A);
+    for (int i = 0; i < n; ++i) lapack.push_back(ref(i));
+    auto order = [](std::complex<double> x, std::complex<double> y) {
+      return x.real() != y.real() ? x.real() > y.real() : x.imag() > y.imag();
+    };
+    std::sort(mine.begin(), mine.end(), order);
+    for (int i = 0; i < n; ++i)
+      EXPECT_LT(std::abs(mine[i] - lapack[i]), 1e-9 * (1.0 + std::abs(lapack[i])));
+    // Without eigenpairs: the same H and Q.
+    const HessenbergEigen h_only = HessenbergAndEigen(A, false);
+    EXPECT_TRUE(h_only.ok);
+    EXPECT_EQ(h_only.H, he.H);
+    EXPECT_EQ(h_only.Q, he.Q);
+  }
+  const HessenbergEigen empty = HessenbergAndEigen(MatrixXd(0, 0));
+  EXPECT_TRUE(empty.ok);
+  EXPECT_EQ(empty.V.size(), 0);
+}
+
+TEST(BalancingScaleTest, UndoesAnIllScaledSimilarity) {
+  // A well-scaled matrix in badly chosen units: T⁻¹ A T with T spanning 12 decades.
+  const int n = 6;
+  const MatrixXd A = FixedRandom(n, n, 5u);
+  VectorXd t(n);
+  for (int i = 0; i < n; ++i) t(i) = std::pow(10.0, -6.0 + 12.0 * i / (n - 1));
+  const MatrixXd ugly = t.cwiseInverse().asDiagonal() * A * t.asDiagonal();
+  const VectorXd d = BalancingScale(ugly);
+  ASSERT_EQ(d.size(), n);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_GT(d(i), 0.0);
+    EXPECT_EQ(std::exp2(std::round(std::log2(d(i)))), d(i)) << "a power of 2";
+  }
+  const MatrixXd balanced = d.cwiseInverse().asDiagonal() * ugly * d.asDiagonal();
+  EXPECT_LT(balanced.norm(), 1e-3 * ugly.norm());
+  EXPECT_LT(balanced.norm(), 1e3 * A.norm());
+  EXPECT_EQ(BalancingScale(MatrixXd(0, 0)).size(), 0);
+}
+
 TEST(FrequencyResponseTest, FirstAndSecondOrderSystems) {
   StateSpace first;
   first.A = MatrixXd::Constant(1, 1, -3.0);

@@ -124,7 +124,9 @@ TEST(Iso14839, PeakMatchesDenseBruteForceSweep) {
       SCOPED_TRACE("axis " + std::to_string(j) + ", flexible weight " + std::to_string(wf));
       // The refined peak is the true maximum: never below the sweep, and the sweep (dense but
       // finite) comes within 1e-4 of it.
-      EXPECT_GE(peaks.axes[j].peak, brute[j] * (1.0 - 1e-12));
+      EXPECT_GE(peaks.axes[j].peak, brute[j] * (1.0 - 1e-12))
+          << (peaks.axes[j].peak / brute[j] - 1.0) << " at " << peaks.axes[j].frequency << " vs "
+          << brute_w[j];
       EXPECT_LE(peaks.axes[j].peak, brute[j] * (1.0 + 1e-4));
       EXPECT_NEAR(peaks.axes[j].frequency, brute_w[j], 1e-3 * brute_w[j]);
       // The state-space loop agrees with the brute-force formula pointwise.
@@ -132,6 +134,46 @@ TEST(Iso14839, PeakMatchesDenseBruteForceSweep) {
       EXPECT_NEAR(std::abs(S(j, j)), brute[j], 1e-9 * brute[j]);
     }
   }
+}
+
+TEST(Iso14839, PeakDoesNotDependOnTheUnitsOfTheStates) {
+  // A stable 10-state loop with 2 inputs (fixed pseudo-random entries, eigenvalues shifted into
+  // the left half plane), and the same loop in badly chosen units (states scaled over 16
+  // decades): S is unchanged, and the balanced coordinates keep the modal form usable where the
+  // raw eigenvectors would be singular to working precision.
+  const int m = 10, nu = 2;
+  unsigned state = 12345u;
+  auto next = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 24) - 0.5;
+  };
+  SensitivityLoop loop;
+  loop.A.resize(m, m);
+  loop.B.resize(m, nu);
+  loop.C.resize(nu, m);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) loop.A(i, j) = 10.0 * next();
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < nu; ++j) loop.B(i, j) = next(), loop.C(j, i) = next();
+  const double shift = Eigen::EigenSolver<Eigen::MatrixXd>(loop.A).eigenvalues().real().maxCoeff();
+  loop.A.diagonal().array() -= shift + 1.0;
+  Eigen::VectorXd t(m);
+  for (int i = 0; i < m; ++i) t(i) = std::pow(10.0, -8.0 + 16.0 * i / (m - 1));
+  SensitivityLoop ugly = loop;
+  ugly.A = t.cwiseInverse().asDiagonal() * loop.A * t.asDiagonal();
+  ugly.B = t.cwiseInverse().asDiagonal() * loop.B;
+  ugly.C = loop.C * t.asDiagonal();
+  const SensitivityPeaks a = SensitivityPeak(loop), b = SensitivityPeak(ugly);
+  ASSERT_TRUE(a.stable && b.stable);
+  EXPECT_FALSE(a.direct);
+  EXPECT_FALSE(b.direct);
+  for (int j = 0; j < nu; ++j) {
+    EXPECT_NEAR(b.axes[j].peak, a.axes[j].peak, 1e-9 * a.axes[j].peak) << "axis " << j;
+    EXPECT_NEAR(b.axes[j].frequency, a.axes[j].frequency, 1e-4 * a.axes[j].frequency);
+  }
+  const double w = a.axes[0].frequency;
+  EXPECT_LT((SensitivityAt(ugly, w) - SensitivityAt(loop, w)).norm(),
+            1e-9 * SensitivityAt(loop, w).norm());
 }
 
 TEST(Iso14839, HessenbergSolveMatchesAComplexLu) {

@@ -5,8 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
-#include <Eigen/Eigenvalues>
+#include "gyrosyn/model/state_space.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -23,64 +24,158 @@ Complex LambdaOf(double sample_time, double omega) {
   return {0.0, omega};
 }
 
+/// The loop in balanced coordinates (D⁻¹ A D, D⁻¹ B, C D; LAPACK DGEBAL's scaling): the same S,
+/// with eigenvectors and Hessenberg solves far better conditioned on FE models whose states span
+/// decades.
+struct BalancedLoop {
+  Eigen::MatrixXd A, B, C;
+  double sample_time = 0.0;
+};
+BalancedLoop Balance(const SensitivityLoop& loop) {
+  const Eigen::VectorXd d = model::BalancingScale(loop.A);
+  const Eigen::VectorXd d_inv = d.cwiseInverse();
+  return {d_inv.asDiagonal() * loop.A * d.asDiagonal(), d_inv.asDiagonal() * loop.B,
+          loop.C * d.asDiagonal(), loop.sample_time};
+}
+
 /// S(λ) = I + C (λI − A)⁻¹ B by the Hessenberg method (Laub 1981, as SLICOT TB05AD): A = Q H Qᵀ
 /// once, then each frequency solves (λI − H) X = QᵀB by Gaussian elimination with partial
 /// pivoting between adjacent rows, O(m² nu) instead of a complex LU's O(m³).
 class DirectSensitivity {
  public:
-  explicit DirectSensitivity(const SensitivityLoop& loop) : sample_time_(loop.sample_time) {
-    const Eigen::Index m = loop.A.rows();
-    if (m == 0) {
-      qtb_ = loop.B;
-      cq_ = loop.C;
-      h_.resize(0, 0);
-      return;
-    }
-    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(loop.A);
-    h_ = hd.matrixH();
-    const Eigen::MatrixXd q = hd.matrixQ();
-    qtb_ = q.transpose() * loop.B;
-    cq_ = loop.C * q;
-  }
+  /// From the Hessenberg form A = Q H Qᵀ of the loop's (B, C).
+  DirectSensitivity(const model::HessenbergEigen& hess, const BalancedLoop& loop)
+      : sample_time_(loop.sample_time),
+        h_(hess.H),
+        qtb_(hess.Q.transpose() * loop.B),
+        cq_(loop.C * hess.Q) {}
+  explicit DirectSensitivity(const SensitivityLoop& loop)
+      : DirectSensitivity(Reduced(Balance(loop))) {}
 
+  /// S(λ(ω)), every entry.
   Eigen::MatrixXcd At(double omega) const {
-    const Complex lambda = LambdaOf(sample_time_, omega);
     const Eigen::Index m = h_.rows(), nu = qtb_.cols();
-    // Row-major so that the row operations of the elimination run along contiguous memory.
-    Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> M(m, m + nu);
-    M.leftCols(m) = -h_.cast<Complex>();
-    M.leftCols(m).diagonal().array() += lambda;
-    M.rightCols(nu) = qtb_.cast<Complex>();
-    for (Eigen::Index k = 0; k + 1 < m; ++k) {
-      if (std::norm(M(k + 1, k)) > std::norm(M(k, k))) M.row(k).swap(M.row(k + 1));
-      if (M(k + 1, k) == 0.0) continue;
-      const Complex l = M(k + 1, k) / M(k, k);
-      M.row(k + 1).tail(m + nu - k - 1) -= l * M.row(k).tail(m + nu - k - 1);
-      M(k + 1, k) = 0.0;
+    Solve(LambdaOf(sample_time_, omega), 0, nu);
+    Eigen::MatrixXcd S = Eigen::MatrixXcd::Identity(nu, nu);
+    for (Eigen::Index i = 0; i < nu; ++i) {
+      for (Eigen::Index j = 0; j < nu; ++j) {
+        Complex sum = 0.0;
+        for (Eigen::Index k = 0; k < m; ++k) sum += cq_(i, k) * x_[k * nu + j];
+        S(i, j) += sum;
+      }
     }
-    Eigen::MatrixXcd X = M.rightCols(nu);
-    for (Eigen::Index k = m - 1; k >= 0; --k) {
-      for (Eigen::Index j = k + 1; j < m; ++j) X.row(k) -= M(k, j) * X.row(j);
-      X.row(k) /= M(k, k);
-    }
-    Eigen::MatrixXcd S = cq_.cast<Complex>() * X;
-    S.diagonal().array() += 1.0;
     return S;
   }
 
+  /// S_jj(λ(ω)) alone: one right-hand side, O(m²).
+  Complex Diagonal(int j, double omega) const {
+    const Eigen::Index m = h_.rows();
+    Solve(LambdaOf(sample_time_, omega), j, 1);
+    Complex sum = 1.0;
+    for (Eigen::Index k = 0; k < m; ++k) sum += cq_(j, k) * x_[k];
+    return sum;
+  }
+
  private:
+  /// x_ (m × cols, row-major) = (λI − H)⁻¹ QᵀB(:, first … first+cols−1): Gaussian elimination
+  /// with partial pivoting between adjacent rows on a row-major copy of the Hessenberg matrix
+  /// (entries below the subdiagonal are never touched), then back substitution. Plain real
+  /// arithmetic on (re, im) pairs: no std::complex NaN-recovery calls in the inner loops, and the
+  /// work buffers are kept between calls.
+  void Solve(Complex lambda, Eigen::Index first, Eigen::Index cols) const {
+    const Eigen::Index m = h_.rows(), w = m + cols;
+    wr_.resize(static_cast<size_t>(m * w));
+    wi_.resize(static_cast<size_t>(m * w));
+    double* re = wr_.data();
+    double* im = wi_.data();
+    const double lr = lambda.real(), li = lambda.imag();
+    for (Eigen::Index i = 0; i < m; ++i) {
+      double* rr = re + i * w;
+      double* ri = im + i * w;
+      for (Eigen::Index j = std::max<Eigen::Index>(0, i - 1); j < m; ++j) {
+        rr[j] = -h_(i, j);
+        ri[j] = 0.0;
+      }
+      rr[i] += lr;
+      ri[i] += li;
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        rr[m + c] = qtb_(i, first + c);
+        ri[m + c] = 0.0;
+      }
+    }
+    for (Eigen::Index k = 0; k + 1 < m; ++k) {
+      double* ar = re + k * w;
+      double* ai = im + k * w;
+      double* br = re + (k + 1) * w;
+      double* bi = im + (k + 1) * w;
+      if (br[k] * br[k] + bi[k] * bi[k] > ar[k] * ar[k] + ai[k] * ai[k]) {
+        for (Eigen::Index j = k; j < w; ++j) {
+          std::swap(ar[j], br[j]);
+          std::swap(ai[j], bi[j]);
+        }
+      }
+      if (br[k] == 0.0 && bi[k] == 0.0) continue;
+      // l = b_k / a_k
+      const double den = 1.0 / (ar[k] * ar[k] + ai[k] * ai[k]);
+      const double l_r = (br[k] * ar[k] + bi[k] * ai[k]) * den;
+      const double l_i = (bi[k] * ar[k] - br[k] * ai[k]) * den;
+      for (Eigen::Index j = k + 1; j < w; ++j) {
+        br[j] -= l_r * ar[j] - l_i * ai[j];
+        bi[j] -= l_r * ai[j] + l_i * ar[j];
+      }
+      br[k] = bi[k] = 0.0;
+    }
+    x_.assign(static_cast<size_t>(m * cols), Complex(0.0, 0.0));
+    for (Eigen::Index k = m - 1; k >= 0; --k) {
+      const double* ur = re + k * w;
+      const double* ui = im + k * w;
+      const double den = 1.0 / (ur[k] * ur[k] + ui[k] * ui[k]);
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        double sr = ur[m + c], si = ui[m + c];
+        for (Eigen::Index j = k + 1; j < m; ++j) {
+          const Complex xj = x_[static_cast<size_t>(j * cols + c)];
+          sr -= ur[j] * xj.real() - ui[j] * xj.imag();
+          si -= ur[j] * xj.imag() + ui[j] * xj.real();
+        }
+        // x_k = s / u_kk
+        x_[static_cast<size_t>(k * cols + c)] =
+            Complex((sr * ur[k] + si * ui[k]) * den, (si * ur[k] - sr * ui[k]) * den);
+      }
+    }
+  }
+
+ private:
+  struct HessenbergOf {
+    model::HessenbergEigen hess;
+    BalancedLoop loop;
+  };
+  static HessenbergOf Reduced(BalancedLoop loop) {
+    model::HessenbergEigen hess = model::HessenbergAndEigen(loop.A, /*eigen=*/false);
+    return {std::move(hess), std::move(loop)};
+  }
+  explicit DirectSensitivity(const HessenbergOf& r) : DirectSensitivity(r.hess, r.loop) {}
+
   double sample_time_;
   Eigen::MatrixXd h_, qtb_, cq_;
+  mutable std::vector<double> wr_, wi_;
+  mutable std::vector<Complex> x_;
 };
 
-/// Evaluates |S_jj| at λ(ω), modal when the eigenvectors are well conditioned.
+/// Evaluates |S_jj| at λ(ω), modal when the eigenvectors are well conditioned. One Hessenberg
+/// reduction of the balanced loop serves both: the eigen-decomposition (LAPACK DHSEQR + DTREVC3)
+/// and the direct solves.
 class SensitivityEvaluator {
  public:
-  explicit SensitivityEvaluator(const SensitivityLoop& loop) : loop_(loop), exact_(loop) {
+  explicit SensitivityEvaluator(const SensitivityLoop& loop)
+      : SensitivityEvaluator(Balance(loop), loop.inputs()) {}
+
+ private:
+  SensitivityEvaluator(const BalancedLoop& loop, int nu)
+      : SensitivityEvaluator(loop, model::HessenbergAndEigen(loop.A), nu) {}
+  SensitivityEvaluator(const BalancedLoop& loop, const model::HessenbergEigen& hess, int nu)
+      : sample_time_(loop.sample_time), nu_(nu), exact_(hess, loop) {
     const int m = static_cast<int>(loop.A.rows());
-    const int nu = loop.inputs();
-    Eigen::EigenSolver<Eigen::MatrixXd> es(loop.A, true);
-    if (es.info() != Eigen::Success) {
+    if (!hess.ok) {
       direct_ = true;
       eig_ok_ = false;
       return;
@@ -88,20 +183,19 @@ class SensitivityEvaluator {
     // Real arithmetic throughout: A P = P D with D block diagonal (a 2×2 block [[u, v], [−v, u]]
     // for the pair u ± iv, whose eigenvectors are P_j ± i P_{j+1}); then the rows of V⁻¹ for
     // the pair are ½(q_j ∓ i q_{j+1}), q the rows of P⁻¹, and one real LU replaces a complex one.
-    // The columns are scaled to unit eigenvectors (as eigenvectors() does; the residues do not
-    // depend on it, the condition estimate below does).
-    Eigen::MatrixXd P = es.pseudoEigenvectors();
-    const Eigen::MatrixXd D = es.pseudoEigenvalueMatrix();
+    // The columns are scaled to unit eigenvectors (the residues do not depend on it, the
+    // condition estimate below does).
+    Eigen::MatrixXd P = hess.V;
     poles_.resize(m);
     for (int i = 0; i < m; ++i) {
-      if (i + 1 < m && D(i + 1, i) != 0.0) {
-        poles_(i) = Complex(D(i, i), D(i, i + 1));
+      if (i + 1 < m && hess.wi(i) > 0.0) {
+        poles_(i) = Complex(hess.wr(i), hess.wi(i));
         poles_(i + 1) = std::conj(poles_(i));
         const double norm = P.middleCols(i, 2).norm();
         if (norm > 0.0) P.middleCols(i, 2) /= norm;
         ++i;
       } else {
-        poles_(i) = D(i, i);
+        poles_(i) = hess.wr(i);
         const double norm = P.col(i).norm();
         if (norm > 0.0) P.col(i) /= norm;
       }
@@ -129,19 +223,20 @@ class SensitivityEvaluator {
     }
   }
 
+ public:
   bool eig_ok() const { return eig_ok_; }
   bool direct() const { return direct_; }
   const Eigen::VectorXcd& poles() const { return poles_; }
 
   double Axis(int j, double omega) {
     ++evaluations_;
-    if (direct_) return std::abs(exact_.At(omega)(j, j));
+    if (direct_) return std::abs(exact_.Diagonal(j, omega));
     Reciprocals(omega);
     const Complex s = 1.0 + (residues_.col(j).array() * recip_.array()).sum();
     return std::sqrt(std::norm(s));
   }
   Eigen::VectorXd All(double omega) {
-    const int nu = loop_.inputs();
+    const int nu = nu_;
     Eigen::VectorXd v(nu);
     ++evaluations_;
     if (direct_) {
@@ -160,7 +255,8 @@ class SensitivityEvaluator {
   const DirectSensitivity& exact() const { return exact_; }
 
  private:
-  const SensitivityLoop& loop_;
+  double sample_time_;
+  int nu_;
   DirectSensitivity exact_;
   bool direct_ = false;
   bool eig_ok_ = true;
@@ -168,7 +264,7 @@ class SensitivityEvaluator {
   /// lies on the imaginary axis or the unit circle where λ(ω) runs; std::complex division
   /// would call the overflow-guarded __divdc3, the bulk of the check's time).
   void Reciprocals(double omega) {
-    const Complex lambda = LambdaOf(loop_.sample_time, omega);
+    const Complex lambda = LambdaOf(sample_time_, omega);
     recip_.resize(poles_.size());
     for (Eigen::Index i = 0; i < poles_.size(); ++i) {
       const double re = lambda.real() - poles_(i).real();
@@ -226,6 +322,62 @@ std::vector<double> FrequencyGrid(const SensitivityLoop& loop, const Eigen::Vect
   std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
   return grid;
+}
+
+/// Brent's (1973) `fmin` for the maximum of f on [a, b]: parabolic steps safeguarded by golden
+/// section, stopping when the bracket is within rel_tol·|x|. Returns (x, f(x)).
+template <class F>
+std::pair<double, double> BrentMax(F&& f, double a, double b, double rel_tol, int max_evaluations) {
+  const double c = 0.5 * (3.0 - std::sqrt(5.0));
+  double x = a + c * (b - a), w = x, v = x;
+  double fx = -f(x), fw = fx, fv = fx;
+  double d = 0.0, e = 0.0;
+  for (int it = 1; it < max_evaluations; ++it) {
+    const double xm = 0.5 * (a + b);
+    const double tol1 = rel_tol * std::abs(x) + 1e-300, tol2 = 2.0 * tol1;
+    if (std::abs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+    double p = 0.0, q = 0.0, r = 0.0;
+    if (std::abs(e) > tol1) {
+      r = (x - w) * (fx - fv);
+      q = (x - v) * (fx - fw);
+      p = (x - v) * q - (x - w) * r;
+      q = 2.0 * (q - r);
+      if (q > 0.0) p = -p;
+      q = std::abs(q);
+      r = e;
+      e = d;
+    }
+    if (std::abs(p) < std::abs(0.5 * q * r) && p > q * (a - x) && p < q * (b - x)) {
+      d = p / q;
+      const double u = x + d;
+      if (u - a < tol2 || b - u < tol2) d = xm > x ? tol1 : -tol1;
+    } else {
+      e = (x >= xm ? a : b) - x;
+      d = c * e;
+    }
+    const double u = std::abs(d) >= tol1 ? x + d : x + (d > 0.0 ? tol1 : -tol1);
+    const double fu = -f(u);
+    if (fu <= fx) {
+      if (u >= x) {
+        a = x;
+      } else {
+        b = x;
+      }
+      v = w, fv = fw, w = x, fw = fx, x = u, fx = fu;
+    } else {
+      if (u < x) {
+        a = u;
+      } else {
+        b = u;
+      }
+      if (fu <= fw || w == x) {
+        v = w, fv = fw, w = u, fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = u, fv = fu;
+      }
+    }
+  }
+  return {x, -fx};
 }
 
 }  // namespace
@@ -287,7 +439,7 @@ std::vector<double> SensitivityMagnitude(const SensitivityLoop& loop, int axis,
   const DirectSensitivity direct(loop);
   std::vector<double> out;
   out.reserve(omegas.size());
-  for (double w : omegas) out.push_back(std::abs(direct.At(w)(axis, axis)));
+  for (double w : omegas) out.push_back(std::abs(direct.Diagonal(axis, w)));
   return out;
 }
 
@@ -317,7 +469,28 @@ SensitivityPeaks SensitivityPeak(const SensitivityLoop& loop,
   Eigen::MatrixXd values(n, nu);
   for (size_t k = 0; k < n; ++k) values.row(k) = eval.All(grid[k]).transpose();
 
-  const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+  // Golden section for the maximum of f on [a, b]: the better end point and its value.
+  auto golden_max = [](auto&& f, double a, double b, int iterations) {
+    const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+    double x1 = b - golden * (b - a), x2 = a + golden * (b - a);
+    double f1 = f(x1), f2 = f(x2);
+    for (int it = 0; it < iterations && b - a > 1e-13 * b; ++it) {
+      if (f1 > f2) {
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - golden * (b - a);
+        f1 = f(x1);
+      } else {
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + golden * (b - a);
+        f2 = f(x2);
+      }
+    }
+    return f1 > f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
+  };
   for (int j = 0; j < nu; ++j) {
     const double axis_max = values.col(j).maxCoeff();
     std::vector<std::pair<double, size_t>> maxima;
@@ -336,35 +509,62 @@ SensitivityPeaks SensitivityPeak(const SensitivityLoop& loop,
         best_w = grid[k];
       }
     }
-    for (const auto& [v, k] : maxima) {
-      double a = grid[k == 0 ? 0 : k - 1], b = grid[k + 1 == n ? n - 1 : k + 1];
-      double x1 = b - golden * (b - a), x2 = a + golden * (b - a);
-      double f1 = eval.Axis(j, x1), f2 = eval.Axis(j, x2);
-      for (int it = 0; it < options.refine_iterations && b - a > 1e-13 * b; ++it) {
-        if (f1 > f2) {
-          b = x2;
-          x2 = x1;
-          f2 = f1;
-          x1 = b - golden * (b - a);
-          f1 = eval.Axis(j, x1);
-        } else {
-          a = x1;
-          x1 = x2;
-          f1 = f2;
-          x2 = a + golden * (b - a);
-          f2 = eval.Axis(j, x2);
-        }
-      }
-      const double w = f1 > f2 ? x1 : x2;
-      const double f = std::max(f1, f2);
+    auto axis = [&](double w) { return eval.Axis(j, w); };
+    auto bracket = [&](size_t k) {
+      return std::make_pair(grid[k == 0 ? 0 : k - 1], grid[k + 1 == n ? n - 1 : k + 1]);
+    };
+    std::vector<double> candidate_max(maxima.size());
+    for (size_t c = 0; c < maxima.size(); ++c) {
+      const auto [a, b] = bracket(maxima[c].second);
+      const auto [w, f] = golden_max(axis, a, b, options.refine_iterations);
+      candidate_max[c] = f;
       if (f > best) {
         best = f;
         best_w = w;
       }
     }
-    // The reported value by a direct solve (the modal form only located it).
-    const double direct = std::abs(eval.exact().At(best_w)(j, j));
-    ++out.evaluations;
+    auto exact = [&](double w) {
+      ++out.evaluations;
+      return std::abs(eval.exact().Diagonal(j, w));
+    };
+    double direct = exact(best_w);
+    if (!eval.direct()) {
+      // The modal values carry an error e (about ε·cond(V) times the cancellation among the
+      // residues' terms): the peak they locate is within 2e of the true one, but on a flat top
+      // its place can be far off. Where e, measured at the peak, is below 1e-9 a parabola through
+      // ω(1 ± 10⁻⁴) and ω polishes the place; otherwise every candidate that could hold the peak
+      // (its modal maximum within 4e of the best) is searched again by direct solves (Brent).
+      const double e = std::abs(best - direct);
+      if (e <= 1e-9 * direct) {
+        const double h = 1e-4 * best_w;
+        const double fl = exact(best_w - h), fr = exact(best_w + h);
+        const double curvature = fl - 2.0 * direct + fr;
+        double w = best_w, f = direct;
+        if (fl > f) w = best_w - h, f = fl;
+        if (fr > f) w = best_w + h, f = fr;
+        if (curvature < 0.0) {
+          const double vertex = best_w + 0.5 * h * (fl - fr) / curvature;
+          if (std::abs(vertex - best_w) <= 2.0 * h) {
+            const double fv = exact(vertex);
+            if (fv > f) w = vertex, f = fv;
+          }
+        }
+        if (f > direct) {
+          direct = f;
+          best_w = w;
+        }
+      } else {
+        for (size_t c = 0; c < maxima.size(); ++c) {
+          if (candidate_max[c] < best - 4.0 * e) continue;
+          const auto [a, b] = bracket(maxima[c].second);
+          const auto [w, f] = BrentMax(exact, a, b, 1e-10, 60);
+          if (f > direct) {
+            direct = f;
+            best_w = w;
+          }
+        }
+      }
+    }
     out.axes[j] = {direct, best_w};
     if (j == 0 || direct > out.peak) {
       out.peak = direct;

@@ -119,6 +119,26 @@ Eigen::VectorXcd Eigenvalues(const Eigen::MatrixXd& A);
 /// Largest real part of the eigenvalues of A.
 double MaxRealPart(const Eigen::MatrixXd& A);
 
+/// The diagonal scaling D (powers of 2) of LAPACK DGEBAL('S') that makes D⁻¹ A D balanced: rows
+/// and columns of comparable norm. A similarity, so every transfer function C (λI − A)⁻¹ B is
+/// that of (D⁻¹ A D, D⁻¹ B, C D); FE models whose states span decades (angles and
+/// displacements) have far better conditioned eigenvectors in the balanced coordinates.
+Eigen::VectorXd BalancingScale(const Eigen::MatrixXd& A);
+
+/// A = Q H Qᵀ with H upper Hessenberg (LAPACK DGEHRD + DORGHR) and, from the same reduction, the
+/// eigen-decomposition A V = V D in LAPACK's real form (DHSEQR + DTREVC3, as DGEEV has it but
+/// without its balancing: balance first with BalancingScale when that matters): for a complex
+/// pair λ = wr ± i·wi (wi > 0 first), columns j and j+1 of V hold the real and imaginary parts
+/// of the eigenvector of wr + i·wi, and D has the block [[wr, wi], [−wi, wr]]. With `eigen`
+/// false only H and Q are computed.
+struct HessenbergEigen {
+  bool ok = false;  ///< false when the QR algorithm did not converge (H and Q are still set)
+  Eigen::MatrixXd H, Q;
+  Eigen::VectorXd wr, wi;
+  Eigen::MatrixXd V;
+};
+HessenbergEigen HessenbergAndEigen(const Eigen::MatrixXd& A, bool eigen = true);
+
 /// Frequency response H(jω) = C (jωI − A)⁻¹ B + D of one input/output pair.
 std::complex<double> FrequencyResponse(const StateSpace& sys, int output, int input, double omega);
 

@@ -15,15 +15,17 @@
 // signal the plant receives,  z' = A z + B d,  e = C z + d,  so S(λ) = I + C (λI − A)⁻¹ B with
 // λ = jω (continuous) or λ = e^{jωTs} (sampled loop, ω up to the Nyquist frequency π/Ts).
 //
-// Peak search: the closed-loop eigenvalues λ_i = V diag V⁻¹ give the modal form
-// S_jj(λ) = 1 + Σ_i r_ij / (λ − λ_i) (cheap per frequency; direct complex LU solves are used
-// instead when V is ill-conditioned). The grid is logarithmic (points_per_decade) from
+// Peak search: the loop is balanced first (LAPACK DGEBAL's diagonal similarity; FE states span
+// decades), and one Hessenberg reduction of it serves the eigen-decomposition and the direct
+// solves. The eigenvalues λ_i = V diag V⁻¹ give the modal form S_jj(λ) = 1 + Σ_i r_ij / (λ − λ_i)
+// (cheap per frequency; direct Hessenberg solves are used instead when V is ill-conditioned).
+// The grid is logarithmic (points_per_decade) from
 // 10⁻² × the slowest pole magnitude to 10 × the fastest (continuous) or π/Ts (sampled), plus
 // points at ω_i + β_i·{0, ±¼, ±½, ±1, ±1.5, ±3} around every pole (ω_i = |Im s_i|, β_i = |Re s_i|,
 // s_i = log(λ_i)/Ts for sampled loops), so a mode of damping ζ is resolved however light it is.
 // The largest grid local maxima (refined_maxima, each within a factor 2 of the axis' largest)
-// are then refined by golden section between their neighbours, and the peak is re-evaluated by a
-// direct solve.
+// are then refined by golden section between their neighbours, and the best one is polished and
+// re-evaluated by direct solves (the modal values only locate it).
 #pragma once
 
 #include <complex>
