@@ -186,7 +186,14 @@ class Browser {
         buffer_.erase(0, end + 1);
         if (!reply.is_object() || reply.value("id", -1) != id) continue;  // events, old replies
         if (reply.contains("error")) {
-          ADD_FAILURE() << method << ": " << reply["error"].dump();
+          // An evaluation that meets a navigation (the page a click or Page.navigate replaces)
+          // is answered with an error; it is no failure: the caller's value is null and a
+          // WaitUntil polls again in the new document.
+          const std::string what = reply["error"].value("message", "");
+          const bool navigating = method == "Runtime.evaluate" &&
+                                  (what.find("navigated or closed") != std::string::npos ||
+                                   what.find("Cannot find context") != std::string::npos);
+          if (!navigating) ADD_FAILURE() << method << ": " << reply["error"].dump();
           return nullptr;
         }
         return reply.value("result", json::object());
@@ -247,13 +254,12 @@ class Browser {
   /// laying out (a list that fills in moves the forms beside it), so the click waits (bounded)
   /// until the element has kept its place for one poll and is the one under that point.
   bool Click(const std::string& selector, double timeout = 10.0) {
-    const std::string where =
-        "(() => { const e = document.querySelector(" + json(selector).dump() +
-        "); if (!e) return null; e.scrollIntoView({block: 'center'});"
-        " const r = e.getBoundingClientRect();"
-        " const x = r.left + r.width / 2, y = r.top + r.height / 2;"
-        " const hit = document.elementFromPoint(x, y);"
-        " return {x, y, hit: !!hit && (hit === e || e.contains(hit))}; })()";
+    const std::string where = "(() => { const e = document.querySelector(" + json(selector).dump() +
+                              "); if (!e) return null; e.scrollIntoView({block: 'center'});"
+                              " const r = e.getBoundingClientRect();"
+                              " const x = r.left + r.width / 2, y = r.top + r.height / 2;"
+                              " const hit = document.elementFromPoint(x, y);"
+                              " return {x, y, hit: !!hit && (hit === e || e.contains(hit))}; })()";
     const auto deadline = Clock::now() + std::chrono::duration<double>(timeout);
     json box = Eval(where);
     while (true) {
@@ -290,8 +296,7 @@ class Browser {
     Eval("(() => { const e = document.querySelector(" + json(selector).dump() +
          "); e.focus(); e.value = ''; })()");
     Page("Input.insertText", {{"text", text}});
-    const json value = Eval("(document.querySelector(" + json(selector).dump() +
-                            ") || {}).value");
+    const json value = Eval("(document.querySelector(" + json(selector).dump() + ") || {}).value");
     EXPECT_EQ(value, json(text)) << "typing into " << selector;
   }
 
@@ -500,10 +505,10 @@ TEST_F(WebPageTest, BadJobShowsTheServersMessage) {
 
   browser_->Navigate(base_ + "/");
   // The catalog fills the quick form's lists and moves the file form beside it: wait for it.
-  ASSERT_TRUE(browser_->WaitUntil(
-      "document.querySelector('#job-text') && "
-      "document.querySelector('#quick-solver option[value=fast]')",
-      20, "the forms with the solver list"));
+  ASSERT_TRUE(
+      browser_->WaitUntil("document.querySelector('#job-text') && "
+                          "document.querySelector('#quick-solver option[value=fast]')",
+                          20, "the forms with the solver list"));
   browser_->Type("#job-text", toml);
   ASSERT_TRUE(browser_->Click("#submit-file"));
   ASSERT_TRUE(browser_->WaitUntil("document.querySelector('#submit-error').textContent !== ''", 20,
@@ -550,10 +555,10 @@ TEST_F(WebPageTest, HtmlInARotorNameIsShownAsText) {
 
   browser_->Navigate(base_ + "/");
   // The catalog fills the quick form's lists and moves the file form beside it: wait for it.
-  ASSERT_TRUE(browser_->WaitUntil(
-      "document.querySelector('#job-text') && "
-      "document.querySelector('#quick-solver option[value=fast]')",
-      20, "the forms with the solver list"));
+  ASSERT_TRUE(
+      browser_->WaitUntil("document.querySelector('#job-text') && "
+                          "document.querySelector('#quick-solver option[value=fast]')",
+                          20, "the forms with the solver list"));
   browser_->Type("#job-text", job.dump(2));
   ASSERT_TRUE(browser_->Click("#submit-file"));
   ASSERT_TRUE(browser_->WaitUntil("location.pathname.startsWith('/jobs/')", 20, "the job page"));
