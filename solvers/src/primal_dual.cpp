@@ -21,12 +21,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <sstream>
 
 #include "gyrosyn/solvers/primal_dual.h"
 
 #include "barrier_internal.h"
+#include "parallel_internal.h"
 
 namespace gyrosyn::solvers {
 namespace {
@@ -260,9 +262,15 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   const double f0_norm = std::sqrt(f0_norm2);
   const double c_norm = c.norm();
   // Linear part of every block along d: L_j(d) = F_j(d) − F_j(0).
+  // Per-block work runs on lmi.threads() threads; every output is one block's, and every sum
+  // over blocks is formed afterwards in block order, so the iterates do not depend on the count.
+  const int threads = lmi.threads();
+  auto for_blocks = [&](const std::function<void(int)>& task) {
+    internal::RunTasks(threads, nb, task);
+  };
   auto linear = [&](const VectorXd& d, std::vector<MatrixXd>* out) {
     out->resize(static_cast<size_t>(nb));
-    for (int j = 0; j < nb; ++j) (*out)[j] = lmi.BlockValue(j, d) - F0[j];
+    for_blocks([&](int j) { (*out)[j] = lmi.BlockValue(j, d) - F0[j]; });
   };
 
   // Starting point (SDPT3's rule, with the per-variable coefficient norms aggregated over the
@@ -335,16 +343,16 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   // ΔX = L(Δx) + R, Sx = Wᵀ ΔX W and Sy = Λ^-½ Dp Λ^-½ − I − Sx.
   VectorXd grg_adjoint;  // A*(G R G) of the current iterate
   auto directions = [&](const std::vector<MatrixXd>& Dp, bool first) -> bool {
-    for (int j = 0; j < nb; ++j) {
+    for_blocks([&](int j) {
       const Scaling& s = scaling[j];
       const MatrixXd WL = s.W * s.lambda.cwiseSqrt().asDiagonal();
       work[j].noalias() = WL * Dp[j] * WL.transpose();
-    }
+    });
     lmi.Adjoint(work, &adjoint);
     rhs = adjoint - grg_adjoint - c;
     if (first ? !schur.FactoriseAndSolve(rhs, &dx) : !schur.Solve(rhs, &dx)) return false;
     linear(dx, &dX);
-    for (int j = 0; j < nb; ++j) {
+    for_blocks([&](int j) {
       const Scaling& s = scaling[j];
       dX[j] = Symmetrised(dX[j] + R[j]);
       Sx[j] = Symmetrised(s.W.transpose() * dX[j] * s.W);
@@ -352,7 +360,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       Sy[j] = inv_root.asDiagonal() * Dp[j] * inv_root.asDiagonal();
       Sy[j] -= Sx[j];
       Sy[j].diagonal().array() -= 1.0;
-    }
+    });
     return true;
   };
 
@@ -368,14 +376,18 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     // Residuals, gap and scaling at the current point.
     double xy = 0.0, r_norm2 = 0.0, dual = 0.0;
-    for (int j = 0; j < nb; ++j) {
+    std::vector<char> scaled(static_cast<size_t>(nb));
+    for_blocks([&](int j) {
       // R = F(x) − X. A step of length α_p scales it by 1 − α_p in exact arithmetic, but it is
       // recomputed: late on the path the rounding drift between X and F(x) is comparable to
       // the smallest eigenvalues of X, and feeding it back keeps the iterates consistent.
       R[j] = Symmetrised(lmi.BlockValue(j, x)) - X[j];
+      scaled[j] = ComputeScaling(X[j], Y[j], &scaling[j]);
+    });
+    for (int j = 0; j < nb; ++j) {
       r_norm2 += R[j].squaredNorm();
       dual -= F0[j].cwiseProduct(Y[j]).sum();
-      if (!ComputeScaling(X[j], Y[j], &scaling[j])) {
+      if (!scaled[j]) {
         result.iterations = iteration;
         return fail(SdpStatus::kNumericalError,
                     "primal-dual: iterate left the cone (block " + std::to_string(j) + ")");
@@ -452,10 +464,12 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     // Predicted complementarity and Mehrotra's centring parameter; D_X = Λ^½ Sx Λ^½ and
     // D_Y = Λ^½ Sy Λ^½ are the scaled predictor directions.
     double xy_affine = 0.0;
-    for (int j = 0; j < nb; ++j) {
+    for_blocks([&](int j) {
       const VectorXd root = scaling[j].lambda.cwiseSqrt();
       DXa[j] = root.asDiagonal() * Sx[j] * root.asDiagonal();
       DYa[j] = root.asDiagonal() * Sy[j] * root.asDiagonal();
+    });
+    for (int j = 0; j < nb; ++j) {
       // tr((Λ + α_p D_X)(Λ + α_d D_Y))
       const VectorXd& lambda = scaling[j].lambda;
       xy_affine += lambda.squaredNorm() + alpha_p * lambda.dot(DXa[j].diagonal()) +
@@ -492,21 +506,22 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     // ΔY = Tᵀ D_Y T = W Λ Sy Λ Wᵀ. The steps keep τ of the way to the boundary in exact
     // arithmetic; an ill-conditioned X or Y may still lose definiteness to rounding, so the new
     // blocks are checked by Cholesky and the step shortened until they pass.
-    for (int j = 0; j < nb; ++j) {
+    for_blocks([&](int j) {
       const Scaling& sc = scaling[j];
       const MatrixXd WL = sc.W * sc.lambda.asDiagonal();
       DYa[j] = WL * Sy[j] * WL.transpose();  // DYa is free again: it holds ΔY now
-    }
+    });
     std::vector<MatrixXd> X_new(static_cast<size_t>(nb)), Y_new(static_cast<size_t>(nb));
+    std::vector<char> block_inside(static_cast<size_t>(nb));
     bool inside = false;
     for (int cut = 0; cut < 12 && !inside; ++cut) {
-      inside = true;
-      for (int j = 0; j < nb && inside; ++j) {
+      for_blocks([&](int j) {
         X_new[j] = Symmetrised(X[j] + alpha_p * dX[j]);
         Y_new[j] = Symmetrised(Y[j] + alpha_d * DYa[j]);
-        inside = Eigen::LLT<MatrixXd>(X_new[j]).info() == Eigen::Success &&
-                 Eigen::LLT<MatrixXd>(Y_new[j]).info() == Eigen::Success;
-      }
+        block_inside[j] = Eigen::LLT<MatrixXd>(X_new[j]).info() == Eigen::Success &&
+                          Eigen::LLT<MatrixXd>(Y_new[j]).info() == Eigen::Success;
+      });
+      inside = std::all_of(block_inside.begin(), block_inside.end(), [](char b) { return b; });
       if (!inside) {
         alpha_p *= 0.5;
         alpha_d *= 0.5;
