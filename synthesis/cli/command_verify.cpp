@@ -104,7 +104,12 @@ class VerifyCommand : public Command {
           std::to_string(table.outputs()) + " outputs, the rotor has " +
           std::to_string(full.inputs()) + " and " + std::to_string(full.outputs()));
     }
-    const VerificationReport rep = VerifyGainTable(table, &full);
+    // The nominal full-model loops once, for check 3 and the ISO margins alike.
+    const NominalLoops nominal = CheckNominalLoops(table, full);
+    const FullModelPoles poles = nominal.poles();
+    VerificationOptions vopts;
+    vopts.full_poles = &poles;
+    const VerificationReport rep = VerifyGainTable(table, &full, vopts);
     // --- deployment checks ---
     double ki = 0.0, kx = 0.0;
     ParsePerturb(perturb_, &ki, &kx);
@@ -118,7 +123,7 @@ class VerifyCommand : public Command {
       deployment.sample_time = table.sampled.gs.sample_time;
     }
     GainTable checked = table;
-    RunDeploymentChecks(deployment, rotor, full, &checked);
+    RunDeploymentChecks(deployment, rotor, full, &checked, nullptr, &nominal);
     MaxSampleTime max_ts;
     if (max_sample_time_) {
       max_ts = FindMaxSampleTime(

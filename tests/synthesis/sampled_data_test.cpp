@@ -3,6 +3,8 @@
 // and gyrosyn_lq_step run on a recorded input and match the library's DiscreteController::Step
 // to 1e-12 relative; then the C controller runs in closed loop against the full model
 // (discretised by ZOH at Ts) and the state decays. Also the sampled-loop checks in gains.json.
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -282,6 +284,53 @@ TEST_F(SampledDataTest, ContinuousChecksAreTheSameForAnyThreadCount) {
     }
     EXPECT_EQ(box.worst_gs, box_one.worst_gs);
   }
+}
+
+// Verification check 3 and the nominal deployment loops are the same matrices: computed once
+// (NominalLoops), the full-model poles give the report that check 3 computes alone, to rounding
+// (the ISO check balances the loop, check 3's DGEEV balances it its own way), and they are
+// really used: poles on other speeds are ignored, a NaN entry is computed.
+TEST_F(SampledDataTest, CheckThreeReadsThePolesOfTheNominalLoops) {
+  const GainTable table = ReadGainTable((Dir() / "gains.json").string());
+  const model::RotorModel rotor = model::AssembleRotor(model::DefaultRotorSpec());
+  const model::LpvPlant full = model::FullModel(rotor);
+  const NominalLoops nominal = CheckNominalLoops(table, full);
+  ASSERT_TRUE(nominal.checked);
+  const VerificationReport alone = VerifyGainTable(table, &full);
+  FullModelPoles poles = nominal.poles();
+  ASSERT_EQ(poles.speeds.size(), alone.points.size());
+  ASSERT_EQ(poles.lq_max_real.size(), alone.points.size());
+  VerificationOptions vopts;
+  vopts.full_poles = &poles;
+  const VerificationReport shared = VerifyGainTable(table, &full, vopts);
+  ASSERT_EQ(shared.points.size(), alone.points.size());
+  for (size_t k = 0; k < alone.points.size(); ++k) {
+    EXPECT_EQ(shared.points[k].full_max_real, poles.gs_max_real[k]) << k;
+    EXPECT_EQ(shared.points[k].lq_full_max_real, poles.lq_max_real[k]) << k;
+    EXPECT_NEAR(shared.points[k].full_max_real, alone.points[k].full_max_real, 1e-7) << k;
+    EXPECT_NEAR(shared.points[k].lq_full_max_real, alone.points[k].lq_full_max_real, 1e-7) << k;
+  }
+  EXPECT_EQ(shared.full_stable, alone.full_stable);
+  EXPECT_EQ(shared.verdict(), alone.verdict());
+  // A NaN entry is computed here; poles on other speeds are not used at all.
+  poles.gs_max_real[3] = std::numeric_limits<double>::quiet_NaN();
+  const VerificationReport patched = VerifyGainTable(table, &full, vopts);
+  EXPECT_EQ(patched.points[3].full_max_real, alone.points[3].full_max_real);
+  EXPECT_EQ(patched.points[4].full_max_real, poles.gs_max_real[4]);
+  poles.speeds.back() *= 0.5;
+  const VerificationReport other = VerifyGainTable(table, &full, vopts);
+  for (size_t k = 0; k < alone.points.size(); ++k) {
+    EXPECT_EQ(other.points[k].full_max_real, alone.points[k].full_max_real) << k;
+  }
+  // The deployment checks take the given loops: the same margins as computing them.
+  GainTable given = table, own = table;
+  DeploymentSettings settings;
+  settings.perturb_ki = settings.perturb_kx = 0.0;
+  ASSERT_TRUE(RunDeploymentChecks(settings, rotor, full, &given, nullptr, &nominal));
+  ASSERT_TRUE(RunDeploymentChecks(settings, rotor, full, &own));
+  EXPECT_EQ(given.iso_gs.peak, own.iso_gs.peak);
+  EXPECT_EQ(given.iso_lq.peak, own.iso_lq.peak);
+  EXPECT_EQ(given.iso_gs.worst_speed, own.iso_gs.worst_speed);
 }
 
 }  // namespace

@@ -37,30 +37,39 @@ bool Passes(const SampledCheck& c, IsoZone max_zone) {
   return c.checked && c.stable && static_cast<int>(c.iso.zone) <= static_cast<int>(max_zone);
 }
 
-// Both controllers (LQ only if the table has one) on `full` at `speeds`, into `corner` (its
-// margins without the per-speed lists); the whole margins in *gs_iso / *lq_iso when given.
-// False when cancelled.
-bool CheckCorner(const GainTable& table, const model::LpvPlant& full,
-                 const std::vector<double>& speeds, const std::atomic<bool>* cancel, int threads,
-                 PerturbationCorner* corner, IsoMargin* gs_iso = nullptr,
-                 IsoMargin* lq_iso = nullptr) {
-  auto run = [&](ControllerKind kind, bool* stable, double* max_real, IsoMargin* iso,
+// A corner's figures from the checks of its two controllers (the margins without the per-speed
+// lists; the whole margins in *gs_iso / *lq_iso when given).
+void FillCorner(const ContinuousCheck& gs, const ContinuousCheck* lq, PerturbationCorner* corner,
+                IsoMargin* gs_iso = nullptr, IsoMargin* lq_iso = nullptr) {
+  auto fill = [](const ContinuousCheck& c, bool* stable, double* max_real, IsoMargin* iso,
                  IsoMargin* whole) {
-    ContinuousCheck c = CheckContinuousLoop(table, full, kind, speeds, cancel, threads);
-    if (Cancelled(cancel)) return false;
     *stable = c.stable;
     *max_real = c.max_real;
     if (whole != nullptr) *whole = c.iso;
-    *iso = std::move(c.iso);
+    *iso = c.iso;
     iso->per_speed.clear();
-    return true;
   };
-  if (!run(ControllerKind::kGainScheduled, &corner->gs_stable, &corner->gs_max_real,
-           &corner->gs_iso, gs_iso)) {
-    return false;
+  fill(gs, &corner->gs_stable, &corner->gs_max_real, &corner->gs_iso, gs_iso);
+  if (lq != nullptr) fill(*lq, &corner->lq_stable, &corner->lq_max_real, &corner->lq_iso, lq_iso);
+}
+
+// Both controllers (LQ only if the table has one) on `full` at `speeds`, into `corner`. False
+// when cancelled.
+bool CheckCorner(const GainTable& table, const model::LpvPlant& full,
+                 const std::vector<double>& speeds, const std::atomic<bool>* cancel, int threads,
+                 PerturbationCorner* corner) {
+  const ContinuousCheck gs =
+      CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, speeds, cancel, threads);
+  if (Cancelled(cancel)) return false;
+  if (table.lq.K.size() == 0) {
+    FillCorner(gs, nullptr, corner);
+    return true;
   }
-  return table.lq.K.size() == 0 || run(ControllerKind::kLq, &corner->lq_stable,
-                                       &corner->lq_max_real, &corner->lq_iso, lq_iso);
+  const ContinuousCheck lq =
+      CheckContinuousLoop(table, full, ControllerKind::kLq, speeds, cancel, threads);
+  if (Cancelled(cancel)) return false;
+  FillCorner(gs, &lq, corner);
+  return true;
 }
 
 std::string MarginLine(const char* label, const IsoMargin& m, int inputs) {
@@ -109,8 +118,11 @@ ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlan
     out.iso.checked = false;
     return out;
   }
+  out.per_speed_max_real.resize(speeds.size());
   for (size_t k = 0; k < speeds.size(); ++k) {
     out.max_real = std::max(out.max_real, peaks[k].pole_bound);
+    out.per_speed_max_real[k] =
+        peaks[k].eigenvalues_ok ? peaks[k].pole_bound : std::numeric_limits<double>::quiet_NaN();
     out.iso.Add(speeds[k], peaks[k]);
   }
   out.stable = out.max_real < 0.0;
@@ -279,16 +291,39 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
   return out;
 }
 
+FullModelPoles NominalLoops::poles() const {
+  return {speeds, gs.per_speed_max_real, lq.per_speed_max_real};
+}
+
+NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
+                               const std::atomic<bool>* cancel, int threads) {
+  NominalLoops out;
+  out.speeds = DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points);
+  out.gs =
+      CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, out.speeds, cancel, threads);
+  if (Cancelled(cancel)) return NominalLoops{};
+  if (table.lq.K.size() != 0) {
+    out.lq = CheckContinuousLoop(table, full, ControllerKind::kLq, out.speeds, cancel, threads);
+    if (Cancelled(cancel)) return NominalLoops{};
+  }
+  out.checked = true;
+  return out;
+}
+
 bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorModel& rotor,
                          const model::LpvPlant& full, GainTable* table,
-                         const std::atomic<bool>* cancel) {
+                         const std::atomic<bool>* cancel, const NominalLoops* given) {
   const std::vector<double> speeds =
       DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
-  PerturbationCorner nominal;
-  if (!CheckCorner(*table, full, speeds, cancel, settings.threads, &nominal, &table->iso_gs,
-                   &table->iso_lq)) {
-    return false;
+  NominalLoops computed;
+  if (given == nullptr || !given->checked || given->speeds != speeds) {
+    computed = CheckNominalLoops(*table, full, cancel, settings.threads);
+    if (!computed.checked) return false;
+    given = &computed;
   }
+  PerturbationCorner nominal;
+  const bool have_lq = table->lq.K.size() != 0;
+  FillCorner(given->gs, have_lq ? &given->lq : nullptr, &nominal, &table->iso_gs, &table->iso_lq);
   if (settings.sample_time) {
     table->sampled = DiscretiseGainTable(*table, *settings.sample_time);
     table->sampled.gs_check = CheckSampledLoop(table->sampled.gs, true, full, speeds, cancel);

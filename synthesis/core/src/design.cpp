@@ -212,7 +212,18 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
           DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points, vopts.density)
               .size()) +
       " speeds");
+  // With the deployment checks, the nominal full-model loops are eigendecomposed once for both
+  // the ISO margins and verification check 3 (the same matrices).
+  NominalLoops nominal;
+  FullModelPoles poles;
+  if (options.deployment_checks) {
+    nominal = CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads);
+    if (!nominal.checked) return stop();
+    poles = nominal.poles();
+    vopts.full_poles = &poles;
+  }
   out.verification = VerifyGainTable(table, &out.full, vopts);
+  vopts.full_poles = nullptr;
   if (out.verification.cancelled) return stop();
   table.verification = out.verification.Summary();
   table.verification.certify = out.certify_message;
@@ -230,7 +241,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
            : ""));
   DeploymentSettings deployment = settings.deployment;
   deployment.threads = settings.synthesis.threads;
-  if (!RunDeploymentChecks(deployment, rotor, out.full, &table, options.cancel)) {
+  if (!RunDeploymentChecks(deployment, rotor, out.full, &table, options.cancel, &nominal)) {
     return stop();
   }
   out.status = Status::Ok();

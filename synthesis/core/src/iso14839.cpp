@@ -451,6 +451,7 @@ SensitivityPeaks SensitivityPeak(const SensitivityLoop& loop,
   SensitivityEvaluator eval(loop);
   out.direct = eval.direct();
   if (!eval.eig_ok()) {
+    out.eigenvalues_ok = false;
     out.stable = false;
     out.peak = std::numeric_limits<double>::infinity();
     return out;

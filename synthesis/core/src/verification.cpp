@@ -177,6 +177,10 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
   rep.full_max_real = rep.full_checked ? -std::numeric_limits<double>::infinity() : 0.0;
   rep.lq_full_max_real = rep.lq_checked ? -std::numeric_limits<double>::infinity() : 0.0;
 
+  const double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const bool shared = vopts.full_poles != nullptr && vopts.full_poles->speeds == speeds &&
+                      vopts.full_poles->gs_max_real.size() == speeds.size();
+  const bool shared_lq = shared && vopts.full_poles->lq_max_real.size() == speeds.size();
   // Every speed alone (shared among vopts.threads threads), combined below in speed order.
   std::vector<SpeedVerification> points(speeds.size());
   internal::ParallelFor(vopts.threads, speeds.size(), vopts.cancel, [&](size_t k) {
@@ -189,12 +193,19 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
     const Eigen::MatrixXd L = table.ObserverGainAt(p);
     // (2) reduced plant with the scheduled observer-based controller.
     pt.reduced_max_real = model::MaxRealPart(ObserverClosedLoop(plant, p, plant, p, K, L));
-    // (3) full model, scheduled controller and the LTI LQ controller.
+    // (3) full model, scheduled controller and the LTI LQ controller (read from full_poles
+    // when they were computed with the deployment checks).
     if (full != nullptr) {
-      pt.full_max_real = model::MaxRealPart(ObserverClosedLoop(*full, p, plant, p, K, L));
+      const double gs_known = shared ? vopts.full_poles->gs_max_real[k] : kNaN;
+      pt.full_max_real = std::isnan(gs_known)
+                             ? model::MaxRealPart(ObserverClosedLoop(*full, p, plant, p, K, L))
+                             : gs_known;
       if (have_lq) {
-        pt.lq_full_max_real = model::MaxRealPart(
-            ObserverClosedLoop(*full, p, plant, table.lq.p, table.lq.K, table.lq.L));
+        const double lq_known = shared_lq ? vopts.full_poles->lq_max_real[k] : kNaN;
+        pt.lq_full_max_real = std::isnan(lq_known)
+                                  ? model::MaxRealPart(ObserverClosedLoop(
+                                        *full, p, plant, table.lq.p, table.lq.K, table.lq.L))
+                                  : lq_known;
       }
     }
   });

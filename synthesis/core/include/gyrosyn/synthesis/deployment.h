@@ -15,6 +15,7 @@
 #include "gyrosyn/model/rotor.h"
 #include "gyrosyn/synthesis/gain_scheduling.h"
 #include "gyrosyn/synthesis/gain_table.h"
+#include "gyrosyn/synthesis/verification.h"
 
 namespace gyrosyn::synthesis {
 
@@ -43,6 +44,8 @@ struct ContinuousCheck {
   double max_real = 0.0;
   bool stable = false;
   IsoMargin iso;
+  /// max Re of the closed-loop eigenvalues at each speed (NaN where the QR algorithm failed).
+  std::vector<double> per_speed_max_real;
 };
 ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
                                     ControllerKind kind, const std::vector<double>& speeds,
@@ -81,11 +84,26 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
                                     const std::atomic<bool>* cancel = nullptr,
                                     const PerturbationCorner* nominal = nullptr, int threads = 1);
 
+/// The nominal continuous loops of both controllers (LQ only if the table has one) on `full` at
+/// the dense verification speeds, one eigendecomposition per loop: the ISO margins of
+/// RunDeploymentChecks and, through poles(), the full-model poles of verification check 3.
+/// checked = false when cancelled.
+struct NominalLoops {
+  bool checked = false;
+  std::vector<double> speeds;
+  ContinuousCheck gs, lq;
+  FullModelPoles poles() const;
+};
+NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
+                               const std::atomic<bool>* cancel = nullptr, int threads = 1);
+
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
-/// perturbation), on the dense verification speeds. Returns false when cancelled.
+/// perturbation), on the dense verification speeds. `nominal`, when given and checked on the
+/// same speeds, replaces the nominal loops' own check. Returns false when cancelled.
 bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorModel& rotor,
                          const model::LpvPlant& full, GainTable* table,
-                         const std::atomic<bool>* cancel = nullptr);
+                         const std::atomic<bool>* cancel = nullptr,
+                         const NominalLoops* nominal = nullptr);
 
 /// Human-readable summary of the table's deployment results (empty when none were run).
 std::string DeploymentReport(const GainTable& table);

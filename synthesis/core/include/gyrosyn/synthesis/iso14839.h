@@ -80,6 +80,8 @@ struct AxisPeak {
 };
 struct SensitivityPeaks {
   bool stable = false;  ///< closed loop asymptotically stable (else peak = ∞)
+  /// false when the QR algorithm failed (practically never): pole_bound is then unknown
+  bool eigenvalues_ok = true;
   /// max Re λ_i (continuous, s⁻¹) or max |λ_i| (sampled) of the closed-loop eigenvalues.
   double pole_bound = 0.0;
   double peak = 0.0;  ///< max over the axes

@@ -25,6 +25,11 @@
 
 namespace gyrosyn::synthesis {
 
+/// Max Re of the full-model closed-loop eigenvalues per speed, GS and LQ (lq empty: none).
+struct FullModelPoles {
+  std::vector<double> speeds, gs_max_real, lq_max_real;
+};
+
 struct VerificationOptions {
   int density = 10;  ///< dense grid = (grid_points − 1)·density + 1 speeds
   /// An LMI counts as violated where its minimum eigenvalue (CheckLmis, evaluated in the
@@ -36,6 +41,10 @@ struct VerificationOptions {
   /// Threads the dense speeds of checks 2 and 3 are shared among (each speed alone, combined in
   /// speed order: the report is the same for any count).
   int threads = 1;
+  /// Check 3 computed elsewhere: the deployment checks' nominal loops (NominalLoops,
+  /// deployment.h) are the same closed-loop matrices, eigendecomposed there anyway. Used when
+  /// its speeds are the dense speeds exactly; a NaN entry (QR failure there) is computed here.
+  const FullModelPoles* full_poles = nullptr;
 };
 
 /// (grid_points − 1)·density + 1 equally spaced speeds in [0, pmax] (ends exact).
