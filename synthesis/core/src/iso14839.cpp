@@ -49,8 +49,9 @@ class DirectSensitivity {
         h_(hess.H),
         qtb_(hess.Q.transpose() * loop.B),
         cq_(loop.C * hess.Q) {}
-  explicit DirectSensitivity(const SensitivityLoop& loop)
-      : DirectSensitivity(Reduced(Balance(loop))) {}
+  explicit DirectSensitivity(const SensitivityLoop& loop) : DirectSensitivity(Balance(loop)) {}
+  explicit DirectSensitivity(const BalancedLoop& loop)
+      : DirectSensitivity(model::HessenbergAndEigen(loop.A, /*eigen=*/false), loop) {}
 
   /// S(λ(ω)), every entry.
   Eigen::MatrixXcd At(double omega) const {
@@ -145,16 +146,6 @@ class DirectSensitivity {
   }
 
  private:
-  struct HessenbergOf {
-    model::HessenbergEigen hess;
-    BalancedLoop loop;
-  };
-  static HessenbergOf Reduced(BalancedLoop loop) {
-    model::HessenbergEigen hess = model::HessenbergAndEigen(loop.A, /*eigen=*/false);
-    return {std::move(hess), std::move(loop)};
-  }
-  explicit DirectSensitivity(const HessenbergOf& r) : DirectSensitivity(r.hess, r.loop) {}
-
   double sample_time_;
   Eigen::MatrixXd h_, qtb_, cq_;
   mutable std::vector<double> wr_, wi_;
