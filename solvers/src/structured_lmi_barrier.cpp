@@ -649,13 +649,25 @@ bool StructuredLmiBarrier::ScaledHessian(const std::vector<Eigen::MatrixXd>& S,
 void StructuredLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W,
                                    Eigen::VectorXd* out) const {
   const std::vector<MatrixVariable>& vars = problem_.variables();
+  const std::vector<StructuredBlock>& blocks = problem_.blocks();
+  // The products per term in parallel (each block writes its own), summed below in the order
+  // (block, term) whatever the thread count.
+  std::vector<std::vector<Eigen::MatrixXd>> term_products(blocks.size());
+  internal::RunTasks(threads_, static_cast<int>(blocks.size()), [&](int b) {
+    const std::vector<StructuredTerm>& terms = blocks[b].terms;
+    term_products[b].resize(terms.size());
+    for (size_t t = 0; t < terms.size(); ++t) {
+      // tr(W He(P U Rᵀ)) = 2 tr(Rᵀ W P U) for symmetric W: ∂/∂U = 2 Pᵀ W R.
+      term_products[b][t].noalias() = 2.0 * terms[t].P.transpose() * W[b] * terms[t].R;
+    }
+  });
   std::vector<Eigen::MatrixXd> G(vars.size());
   for (size_t v = 0; v < vars.size(); ++v) G[v].setZero(vars[v].rows, vars[v].cols);
-  for (size_t b = 0; b < problem_.blocks().size(); ++b) {
-    for (const StructuredTerm& term : problem_.blocks()[b].terms) {
-      // tr(W He(P U Rᵀ)) = 2 tr(Rᵀ W P U) for symmetric W: ∂/∂U = 2 Pᵀ W R.
-      const Eigen::MatrixXd Gt = 2.0 * term.P.transpose() * W[b] * term.R;
-      for (const auto& [v, coefficient] : term.vars) G[v] += coefficient * Gt;
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    for (size_t t = 0; t < blocks[b].terms.size(); ++t) {
+      for (const auto& [v, coefficient] : blocks[b].terms[t].vars) {
+        G[v] += coefficient * term_products[b][t];
+      }
     }
   }
   out->setZero(problem_.num_vars());
