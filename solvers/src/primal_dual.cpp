@@ -28,6 +28,7 @@
 #include "gyrosyn/solvers/primal_dual.h"
 
 #include "barrier_internal.h"
+#include "dense_cholesky.h"
 #include "parallel_internal.h"
 
 namespace gyrosyn::solvers {
@@ -83,7 +84,7 @@ bool ComputeScaling(const MatrixXd& X, const MatrixXd& Y, Scaling* s) {
 }
 
 // The Schur-complement system M Δx = rhs. Jacobi-equilibrated (D M D, D = diag(M)^−½), then
-// Cholesky; when that breaks down (late on the path M is singular to working precision) a
+// Cholesky (internal::DenseCholesky: tiled on the threads for large M); when that breaks down (late on the path M is singular to working precision) a
 // pivoted LDLᵀ of the same matrix, without any diagonal shift: what matters is a small
 // residual ‖M Δx − rhs‖ (it is the dual infeasibility of the next iterate), which a
 // backward-stable factorisation gives even where Δx itself is ill-determined, and a shifted
@@ -91,7 +92,7 @@ bool ComputeScaling(const MatrixXd& X, const MatrixXd& Y, Scaling* s) {
 class SchurSolver {
  public:
   // Takes M (full symmetric; overwritten by D M D).
-  bool Factorise(MatrixXd* M) {
+  bool Factorise(MatrixXd* M, int threads) {
     M_ = M;
     const Eigen::Index m = M->rows();
     scale_.resize(m);
@@ -100,8 +101,7 @@ class SchurSolver {
       scale_(i) = h > 0.0 && std::isfinite(h) ? 1.0 / std::sqrt(h) : 1.0;
     }
     *M = scale_.asDiagonal() * (*M) * scale_.asDiagonal();
-    llt_.compute(*M);
-    pivoted_ = llt_.info() != Eigen::Success;
+    pivoted_ = !cholesky_.Compute(*M, threads);
     if (!pivoted_) return true;
     ldlt_.compute(*M);
     return ldlt_.info() == Eigen::Success;
@@ -126,12 +126,12 @@ class SchurSolver {
  private:
   VectorXd Apply(const VectorXd& b) const {
     if (pivoted_) return ldlt_.solve(b);
-    return llt_.solve(b);
+    return cholesky_.Solve(b);
   }
 
   const MatrixXd* M_ = nullptr;
   VectorXd scale_;
-  Eigen::LLT<MatrixXd, Eigen::Lower> llt_;
+  internal::DenseCholesky cholesky_;
   Eigen::LDLT<MatrixXd, Eigen::Lower> ldlt_;
   bool pivoted_ = false;
 };
@@ -169,9 +169,9 @@ class SchurComplement {
     return static_cast<int>(sparse_ ? sparse_system_.Diagonal().size() : M_.rows());
   }
   // Factorises M and solves M x = rhs.
-  bool FactoriseAndSolve(const VectorXd& rhs, VectorXd* x) {
+  bool FactoriseAndSolve(const VectorXd& rhs, VectorXd* x, int threads) {
     if (sparse_) return sparse_system_.FactorizeAndSolve(rhs, x);
-    return dense_solver_.Factorise(&M_) && dense_solver_.Solve(rhs, x);
+    return dense_solver_.Factorise(&M_, threads) && dense_solver_.Solve(rhs, x);
   }
   bool Solve(const VectorXd& rhs, VectorXd* x) {
     if (sparse_) return sparse_system_.Solve(rhs, x);
@@ -328,14 +328,15 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   // Step lengths of (ΔX, ΔY), each at most 1 and τ of the way to the boundary, from the scaled
   // directions Sx_j = Wᵀ ΔX W and Sy_j = Λ^-½ D_Y Λ^-½ (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, and
   // likewise for Y).
+  // Each block's own limit in parallel, then the smallest (a minimum: no order to fix).
+  std::vector<double> block_ap(static_cast<size_t>(nb)), block_ad(static_cast<size_t>(nb));
   auto step_lengths = [&](double* alpha_p, double* alpha_d) {
-    double ap = 1.0, ad = 1.0;
-    for (int j = 0; j < nb; ++j) {
-      ap = StepLength(Sx[j], tau, ap);
-      ad = StepLength(Sy[j], tau, ad);
-    }
-    *alpha_p = ap;
-    *alpha_d = ad;
+    for_blocks([&](int j) {
+      block_ap[j] = StepLength(Sx[j], tau, 1.0);
+      block_ad[j] = StepLength(Sy[j], tau, 1.0);
+    });
+    *alpha_p = *std::min_element(block_ap.begin(), block_ap.end());
+    *alpha_d = *std::min_element(block_ad.begin(), block_ad.end());
   };
   // Directions for the scaled complementarity target D_X + D_Y = Dp − Λ (see the file
   // comment; Dp is formed without the cancellation of −Λ against Λ): solves
@@ -350,7 +351,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     });
     lmi.Adjoint(work, &adjoint);
     rhs = adjoint - grg_adjoint - c;
-    if (first ? !schur.FactoriseAndSolve(rhs, &dx) : !schur.Solve(rhs, &dx)) return false;
+    if (first ? !schur.FactoriseAndSolve(rhs, &dx, threads) : !schur.Solve(rhs, &dx)) return false;
     linear(dx, &dX);
     for_blocks([&](int j) {
       const Scaling& s = scaling[j];
@@ -449,7 +450,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       result.iterations = iteration;
       return fail(SdpStatus::kNumericalError, "primal-dual: Newton matrix could not be assembled");
     }
-    for (int j = 0; j < nb; ++j) work[j] = G[j] * R[j] * G[j];
+    for_blocks([&](int j) { work[j].noalias() = G[j] * R[j] * G[j]; });
     lmi.Adjoint(work, &grg_adjoint);
     // Predictor (σ = 0, no correction): Dp = 0. Factorises M (shared with the corrector).
     std::vector<MatrixXd> Dp(static_cast<size_t>(nb));
@@ -481,7 +482,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     const double sigma = std::min(1.0, std::pow(ratio, std::max(1.0, 3.0 * shortest * shortest)));
 
     // Corrector: Dp = (2σμ I − (D_X D_Y + D_Y D_X)) ./ (λ_a + λ_b) (Λ D + D Λ = rhs, + Λ).
-    for (int j = 0; j < nb; ++j) {
+    for_blocks([&](int j) {
       const VectorXd& lambda = scaling[j].lambda;
       const int dim = static_cast<int>(lambda.size());
       MatrixXd& D = Dp[j];
@@ -493,7 +494,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       for (int b = 0; b < dim; ++b) {
         for (int a = 0; a < dim; ++a) D(a, b) /= lambda(a) + lambda(b);
       }
-    }
+    });
     if (!directions(Dp, false)) {
       result.iterations = iteration;
       return fail(SdpStatus::kNumericalError, "primal-dual: corrector solve failed");
