@@ -163,6 +163,44 @@ TEST(LqTest, ObserverGainStabilisesTheErrorDynamics) {
   }
 }
 
+// The speeds are shared among threads, each computed alone: the same numbers for any count, and
+// the first failure in speed order is the one reported.
+TEST(LqTest, ScheduleAndLowerBoundAreTheSameForAnyThreadCount) {
+  const model::LpvPlant& plant = DefaultPlant();
+  const Weights w;
+  const Eigen::MatrixXd Bw = DisturbanceInput(plant, GammaMode::kPhysical);
+  std::vector<double> speeds;
+  for (int k = 0; k <= 20; ++k) speeds.push_back(78.55 * k);
+  const ObserverSchedule one = DesignObserverSchedule(plant, w, speeds, 1);
+  const LqrLowerBound bound_one = PointwiseLqrBound(plant, w, Bw, speeds, 1);
+  ASSERT_TRUE(one.ok() && bound_one.ok());
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE(threads);
+    const ObserverSchedule many = DesignObserverSchedule(plant, w, speeds, threads);
+    ASSERT_TRUE(many.ok());
+    ASSERT_EQ(many.L.size(), one.L.size());
+    for (size_t k = 0; k < speeds.size(); ++k) EXPECT_TRUE(many.L[k] == one.L[k]) << k;
+    const LqrLowerBound bound = PointwiseLqrBound(plant, w, Bw, speeds, threads);
+    ASSERT_TRUE(bound.ok());
+    EXPECT_EQ(bound.pointwise, bound_one.pointwise);
+    EXPECT_EQ(bound.gamma_lower_bound, bound_one.gamma_lower_bound);
+    EXPECT_EQ(bound.p_at_max, bound_one.p_at_max);
+  }
+  // Two failing speeds (NaN): the first is named whatever the thread count.
+  std::vector<double> bad = speeds;
+  bad[5] = std::numeric_limits<double>::quiet_NaN();
+  bad[15] = std::numeric_limits<double>::infinity();
+  const ObserverSchedule failed_one = DesignObserverSchedule(plant, w, bad, 1);
+  const ObserverSchedule failed_two = DesignObserverSchedule(plant, w, bad, 2);
+  ASSERT_FALSE(failed_one.ok());
+  ASSERT_FALSE(failed_two.ok());
+  EXPECT_EQ(failed_two.status.message(), failed_one.status.message());
+  const LqrLowerBound bound_failed_one = PointwiseLqrBound(plant, w, Bw, bad, 1);
+  const LqrLowerBound bound_failed_two = PointwiseLqrBound(plant, w, Bw, bad, 2);
+  ASSERT_FALSE(bound_failed_one.ok());
+  EXPECT_EQ(bound_failed_two.status.message(), bound_failed_one.status.message());
+}
+
 TEST(LqTest, LowerBoundIsTheMaximumOfThePointwiseCosts) {
   const model::LpvPlant& plant = DefaultPlant();
   const Weights w;

@@ -155,14 +155,15 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   }
 
   const Eigen::MatrixXd bw = DisturbanceInput(out.plant, opts.gamma_mode);
-  out.bound = PointwiseLqrBound(out.plant, opts.weights, bw, result.speeds);
+  out.bound = PointwiseLqrBound(out.plant, opts.weights, bw, result.speeds, opts.threads);
   if (!out.bound.ok()) {
     out.status =
         Status::Failure(out.bound.status.code(), "lower bound: " + out.bound.status.message());
     return out;
   }
   if (cancelled()) return stop();
-  const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds);
+  const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds,
+                                                            opts.threads);
   if (!observers.ok()) {
     out.status =
         Status::Failure(observers.status.code(), "observer: " + observers.status.message());

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "gyrosyn/model/state_space.h"
+#include "parallel_for.h"
 
 namespace gyrosyn::synthesis {
 namespace {
@@ -108,13 +109,19 @@ ObserverDesign DesignObserver(const model::LpvPlant& plant, const Weights& weigh
 }
 
 LqrLowerBound PointwiseLqrBound(const model::LpvPlant& plant, const Weights& weights,
-                                const Eigen::MatrixXd& Bw, const std::vector<double>& speeds) {
+                                const Eigen::MatrixXd& Bw, const std::vector<double>& speeds,
+                                int threads) {
   assert(Bw.rows() == plant.states());
   LqrLowerBound out;
   out.speeds = speeds;
   out.gamma_lower_bound = -1.0;
-  for (double p : speeds) {
-    const LqrDesign lqr = DesignLqr(plant, weights, p);
+  // Every speed alone on `threads` threads; combined in speed order (the first failure wins).
+  std::vector<LqrDesign> designs(speeds.size());
+  internal::ParallelFor(threads, speeds.size(), nullptr,
+                        [&](size_t k) { designs[k] = DesignLqr(plant, weights, speeds[k]); });
+  for (size_t k = 0; k < speeds.size(); ++k) {
+    const double p = speeds[k];
+    const LqrDesign& lqr = designs[k];
     if (!lqr.ok()) {
       out.status = lqr.status;
       return out;
@@ -136,10 +143,12 @@ double RelativeGap(double gamma, double gamma_lower_bound) {
 }
 
 ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weights& weights,
-                                        const std::vector<double>& speeds) {
+                                        const std::vector<double>& speeds, int threads) {
   ObserverSchedule out;
-  for (double p : speeds) {
-    ObserverDesign obs = DesignObserver(plant, weights, p);
+  std::vector<ObserverDesign> designs(speeds.size());
+  internal::ParallelFor(threads, speeds.size(), nullptr,
+                        [&](size_t k) { designs[k] = DesignObserver(plant, weights, speeds[k]); });
+  for (ObserverDesign& obs : designs) {
     if (!obs.ok()) {
       out.status = obs.status;
       return out;

@@ -61,13 +61,17 @@ LmiScan ScanLmis(const model::LpvPlant& plant, const SynthesisOptions& opts,
   scan.speeds = speeds;
   scan.min_eig = std::numeric_limits<double>::infinity();
   std::vector<bool> violated(speeds.size(), false);
+  // Every speed alone on vopts.threads threads, combined below in speed order.
+  std::vector<LmiCheck> checks(speeds.size());
+  internal::ParallelFor(vopts.threads, speeds.size(), vopts.cancel,
+                        [&](size_t k) { checks[k] = CheckLmis(plant, opts, solution, speeds[k]); });
+  if (vopts.cancel != nullptr && vopts.cancel->load()) {
+    scan.cancelled = true;
+    return scan;
+  }
   for (size_t k = 0; k < speeds.size(); ++k) {
-    if (vopts.cancel != nullptr && vopts.cancel->load()) {
-      scan.cancelled = true;
-      return scan;
-    }
     const double p = speeds[k];
-    const LmiCheck check = CheckLmis(plant, opts, solution, p);
+    const LmiCheck& check = checks[k];
     const double threshold = -vopts.lmi_tolerance;
     scan.lmi1_min_eig.push_back(check.lmi1_min_eig);
     scan.lmi2_min_eig.push_back(check.lmi2_min_eig);

@@ -49,7 +49,8 @@ struct ObserverDesign {
 ObserverDesign DesignObserver(const model::LpvPlant& plant, const Weights& weights, double p);
 
 /// γ_lb = max_k trace(B_wᵀ P_k B_w) over `speeds` (docs/synthesis.md): for frozen speeds no
-/// controller of the LMI family can do better, so γ ≥ γ_lb.
+/// controller of the LMI family can do better, so γ ≥ γ_lb. The speeds are shared among
+/// `threads` threads, each alone: the result does not depend on the count.
 struct LqrLowerBound {
   Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
   bool ok() const { return status.ok(); }
@@ -59,18 +60,20 @@ struct LqrLowerBound {
   std::vector<double> pointwise;  ///< trace(B_wᵀ P_k B_w) per speed
 };
 LqrLowerBound PointwiseLqrBound(const model::LpvPlant& plant, const Weights& weights,
-                                const Eigen::MatrixXd& Bw, const std::vector<double>& speeds);
+                                const Eigen::MatrixXd& Bw, const std::vector<double>& speeds,
+                                int threads = 1);
 /// (γ − γ_lb) / γ_lb.
 double RelativeGap(double gamma, double gamma_lower_bound);
 
-/// Observer gains L(p_k) at every speed; the status of the first failure.
+/// Observer gains L(p_k) at every speed (shared among `threads` threads, each alone); the status
+/// of the first failure in speed order.
 struct ObserverSchedule {
   Status status;  ///< kOk, or kNoStabilisingSolution with the Riccati solver's message
   bool ok() const { return status.ok(); }
   std::vector<Eigen::MatrixXd> L;
 };
 ObserverSchedule DesignObserverSchedule(const model::LpvPlant& plant, const Weights& weights,
-                                        const std::vector<double>& speeds);
+                                        const std::vector<double>& speeds, int threads = 1);
 
 /// The conventional controller (docs/synthesis.md): LQ state feedback + observer at a fixed speed.
 /// The default design speed, the paper's first critical speed; a design takes it from the job key

@@ -151,7 +151,7 @@ JobSpec LoadJobFileOrDefault(const std::string& path);
 struct JobOverride {
   std::string key;
   std::string text;
-  std::string flag;  ///< for messages ("--grid"); empty = the key's own flag
+  std::string flag = {};  ///< for messages ("--grid"); empty = the key's own flag
 };
 /// Applies the overrides in order (the origin of each becomes "command line: FLAG"), then
 /// Validate(). A bad value throws std::invalid_argument naming the flag.
