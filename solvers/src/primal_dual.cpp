@@ -48,11 +48,12 @@ MatrixXd Symmetrised(const MatrixXd& a) { return 0.5 * (a + a.transpose()); }
 
 // min(α, τ·sup{β ≥ 0 : I + β S ⪰ 0}) for symmetric S and the step α allowed so far. A
 // Cholesky factorisation of I + (α/τ) S settles the common case that the block does not
-// shorten the step; only otherwise are its eigenvalues computed.
-double StepLength(const MatrixXd& s, double tau, double alpha) {
+// shorten the step; only otherwise are its eigenvalues computed (without `eigenvalues`: 0).
+double StepLength(const MatrixXd& s, double tau, double alpha, bool eigenvalues = true) {
   MatrixXd trial = (alpha / tau) * s;
   trial.diagonal().array() += 1.0;
   if (Eigen::LLT<MatrixXd>(trial).info() == Eigen::Success) return alpha;
+  if (!eigenvalues) return 0.0;
   const double lambda = MinEigenvalue(s);
   return lambda < 0.0 ? std::min(alpha, -tau / lambda) : alpha;
 }
@@ -328,15 +329,31 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   // Step lengths of (ΔX, ΔY), each at most 1 and τ of the way to the boundary, from the scaled
   // directions Sx_j = Wᵀ ΔX W and Sy_j = Λ^-½ D_Y Λ^-½ (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, and
   // likewise for Y).
-  // Each block's own limit in parallel, then the smallest (a minimum: no order to fix).
-  std::vector<double> block_ap(static_cast<size_t>(nb)), block_ad(static_cast<size_t>(nb));
+  // On the threads, with as few eigenvalue computations as the block-by-block rule: every block
+  // is tried at α = 1 (Cholesky); the first that fails (in block order) gives α₀ from its
+  // eigenvalues; every other failing block is tried at α₀, and only those that fail again
+  // compute theirs. The result is the minimum of those limits, which no thread count changes.
+  std::vector<char> fits_p(static_cast<size_t>(nb)), fits_d(static_cast<size_t>(nb));
+  std::vector<double> limit_p(static_cast<size_t>(nb)), limit_d(static_cast<size_t>(nb));
   auto step_lengths = [&](double* alpha_p, double* alpha_d) {
     for_blocks([&](int j) {
-      block_ap[j] = StepLength(Sx[j], tau, 1.0);
-      block_ad[j] = StepLength(Sy[j], tau, 1.0);
+      fits_p[j] = StepLength(Sx[j], tau, 1.0, /*eigenvalues=*/false) == 1.0;
+      fits_d[j] = StepLength(Sy[j], tau, 1.0, /*eigenvalues=*/false) == 1.0;
     });
-    *alpha_p = *std::min_element(block_ap.begin(), block_ap.end());
-    *alpha_d = *std::min_element(block_ad.begin(), block_ad.end());
+    auto first_alpha = [&](const std::vector<MatrixXd>& S, const std::vector<char>& fits,
+                           int* first) {
+      *first = static_cast<int>(std::find(fits.begin(), fits.end(), 0) - fits.begin());
+      return *first < nb ? StepLength(S[*first], tau, 1.0) : 1.0;
+    };
+    int first_p = nb, first_d = nb;
+    const double a0_p = first_alpha(Sx, fits_p, &first_p);
+    const double a0_d = first_alpha(Sy, fits_d, &first_d);
+    for_blocks([&](int j) {
+      limit_p[j] = fits_p[j] || j == first_p ? 1.0 : StepLength(Sx[j], tau, a0_p);
+      limit_d[j] = fits_d[j] || j == first_d ? 1.0 : StepLength(Sy[j], tau, a0_d);
+    });
+    *alpha_p = std::min(a0_p, *std::min_element(limit_p.begin(), limit_p.end()));
+    *alpha_d = std::min(a0_d, *std::min_element(limit_d.begin(), limit_d.end()));
   };
   // Directions for the scaled complementarity target D_X + D_Y = Dp − Λ (see the file
   // comment; Dp is formed without the cancellation of −Λ against Λ): solves
