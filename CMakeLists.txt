@@ -34,6 +34,46 @@ if(GYROSYN_SANITIZE)
 endif()
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 
+# The instruction set the C++ code is compiled for. Eigen's kernels (Newton assembly, dense
+# factorisations) are chosen at compile time, so a baseline x86-64 build runs them with SSE2
+# only: on the r = 6/41 synthesis an x86-64-v3 (AVX2 + FMA) build takes about 0.77 of the time.
+#   portable   the distribution's baseline (runs on any x86-64; the default)
+#   auto       x86-64-v3 where the compiler and the BUILD machine support it, else portable
+#   x86-64-v3  AVX2/FMA processors (Intel Haswell, AMD Excavator/Zen and later)
+#   native     everything the build machine has (not for binaries that other machines run)
+# The libraries pass the flag on to what links them: Eigen 3.4 aligns its heap blocks to 32
+# bytes under AVX and to 16 without, and a matrix allocated by code of one kind and freed by
+# the other corrupts the heap. A gyrosyn built with AVX2 that meets a processor without it says
+# so and exits with 2.
+set(GYROSYN_CPU "portable" CACHE STRING "Instruction set of the build: portable, auto, x86-64-v3, native")
+set_property(CACHE GYROSYN_CPU PROPERTY STRINGS portable auto x86-64-v3 native)
+set(GYROSYN_CPU_FLAG "")
+if(GYROSYN_CPU STREQUAL "auto")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND NOT CMAKE_CROSSCOMPILING)
+    include(CheckCXXCompilerFlag)
+    check_cxx_compiler_flag(-march=x86-64-v3 GYROSYN_COMPILER_HAS_X86_64_V3)
+    if(GYROSYN_COMPILER_HAS_X86_64_V3)
+      try_run(GYROSYN_CPU_PROBE_RUN GYROSYN_CPU_PROBE_COMPILE ${CMAKE_BINARY_DIR}/cpu_probe
+              ${CMAKE_CURRENT_SOURCE_DIR}/cmake/cpu_has_x86_64_v3.cpp)
+      if(GYROSYN_CPU_PROBE_COMPILE AND GYROSYN_CPU_PROBE_RUN EQUAL 0)
+        set(GYROSYN_CPU_FLAG -march=x86-64-v3)
+      endif()
+    endif()
+  endif()
+elseif(GYROSYN_CPU STREQUAL "x86-64-v3")
+  set(GYROSYN_CPU_FLAG -march=x86-64-v3)
+elseif(GYROSYN_CPU STREQUAL "native")
+  set(GYROSYN_CPU_FLAG -march=native)
+elseif(NOT GYROSYN_CPU STREQUAL "portable")
+  message(FATAL_ERROR "GYROSYN_CPU must be auto, portable, x86-64-v3 or native, got '${GYROSYN_CPU}'")
+endif()
+if(GYROSYN_CPU_FLAG)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:${GYROSYN_CPU_FLAG}>)
+  message(STATUS "gyrosyn: C++ compiled with ${GYROSYN_CPU_FLAG} (GYROSYN_CPU=${GYROSYN_CPU})")
+else()
+  message(STATUS "gyrosyn: C++ compiled for the baseline x86-64 (GYROSYN_CPU=${GYROSYN_CPU})")
+endif()
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 set(GYROSYN_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/gyrosyn)
@@ -90,6 +130,11 @@ function(gyrosyn_add_library name export_name)
   add_library(gyrosyn_${name} STATIC ${ARGN})
   add_library(gyrosyn::${export_name} ALIAS gyrosyn_${name})
   set_target_properties(gyrosyn_${name} PROPERTIES EXPORT_NAME ${export_name})
+  # Eigen objects cross the libraries' interfaces (allocated by the caller, resized and freed
+  # inside): whatever links a library compiles with its instruction set (see GYROSYN_CPU).
+  if(GYROSYN_CPU_FLAG)
+    target_compile_options(gyrosyn_${name} PUBLIC $<$<COMPILE_LANGUAGE:CXX>:${GYROSYN_CPU_FLAG}>)
+  endif()
   target_include_directories(gyrosyn_${name}
     PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

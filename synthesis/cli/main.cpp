@@ -24,6 +24,16 @@ bool RegisterCommand(CommandInfo info) {
 
 int main(int argc, char** argv) {
   using namespace gyrosyn::cli;
+#if defined(__AVX2__) && defined(__FMA__)
+  // Built for x86-64-v3 or native (CMake option GYROSYN_CPU): refuse a processor without it
+  // before the first AVX instruction would kill the process with SIGILL.
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) {
+    std::cerr << "gyrosyn: this build uses AVX2 and FMA instructions, which this processor "
+                 "lacks; rebuild with cmake -DGYROSYN_CPU=portable\n";
+    return 2;
+  }
+#endif
   gyrosyn::model::UseSingleThreadedBlas();
   CLI::App app{
       "gyrosyn — gain-scheduled LQ synthesis for flexible rotors on active magnetic bearings.\n"
