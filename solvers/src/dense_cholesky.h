@@ -13,7 +13,12 @@
 
 namespace gyrosyn::solvers::internal {
 
-inline constexpr Eigen::Index kTiledCholeskyMinRows = 512;
+// From 768 rows: the r = 6/41 synthesis (802 rows) is tiled. SDPLIB control7 (666 rows) keeps
+// Eigen's LLT: its primal-dual end game is ill-conditioned (the Newton matrix singular to
+// working precision, the method stalls and hands over to the barrier method), and with the
+// tiled factor's other rounding it stalled at ⟨X,Y⟩ 2.3e-5 instead of 9.9e-6, after which the
+// barrier fallback took 105 iterations instead of 28 (4.9 s against 2.1 s).
+inline constexpr Eigen::Index kTiledCholeskyMinRows = 768;
 inline constexpr Eigen::Index kCholeskyTile = 96;
 
 class DenseCholesky {
