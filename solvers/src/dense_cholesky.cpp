@@ -1,7 +1,6 @@
 #include "dense_cholesky.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "parallel_internal.h"
 
@@ -22,13 +21,10 @@ bool DenseCholesky::Compute(const MatrixXd& a, int threads) {
   const Index t = kCholeskyTile;
   for (Index k = 0; k < n; k += t) {
     const Index b = std::min(t, n - k), rest = n - k - b;
-    // Diagonal tile: L11 L11ᵀ = A11 (Eigen's LLT in place).
+    // Diagonal tile: L11 L11ᵀ = A11 (Eigen's LLT in place; it refuses a pivot ≤ 0, not a NaN).
     Eigen::Ref<MatrixXd> a11 = f.block(k, k, b, b);
     Eigen::LLT<Eigen::Ref<MatrixXd>, Eigen::Lower> llt11(a11);
-    if (llt11.info() != Eigen::Success) return false;
-    for (Index i = 0; i < b; ++i) {
-      if (!(f(k + i, k + i) > 0.0) || !std::isfinite(f(k + i, k + i))) return false;
-    }
+    if (llt11.info() != Eigen::Success || !a11.diagonal().allFinite()) return false;
     if (rest == 0) break;
     const auto l11 = f.block(k, k, b, b).triangularView<Eigen::Lower>();
     // Panel: L21 = A21 L11⁻ᵀ, by tiles of rows (each row is independent).
@@ -46,7 +42,7 @@ bool DenseCholesky::Compute(const MatrixXd& a, int threads) {
           f.block(c0, k, n - c0, b) * f.block(c0, k, w, b).transpose();
     });
   }
-  return f.diagonal().allFinite();
+  return true;  // every pivot was checked with its tile
 }
 
 Eigen::VectorXd DenseCholesky::Solve(const Eigen::VectorXd& b) const {

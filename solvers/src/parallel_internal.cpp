@@ -39,10 +39,8 @@ class Pool {
     if (busy_) return false;
     busy_ = true;
     const int helpers = workers - 1;
-    while (static_cast<int>(threads_.size()) < helpers) {
-      const int index = static_cast<int>(threads_.size());
-      threads_.emplace_back([this, index] { Serve(index); });
-      threads_.back().detach();
+    for (; started_ < helpers; ++started_) {
+      std::thread([this, index = started_] { Serve(index); }).detach();
     }
     batch_ = batch;
     active_ = helpers;
@@ -76,7 +74,7 @@ class Pool {
 
   std::mutex mutex_;
   std::condition_variable wake_, done_;
-  std::vector<std::thread> threads_;
+  int started_ = 0;  // helper threads, detached, indices 0 … started_ − 1
   Batch* batch_ = nullptr;
   long generation_ = 0;
   int active_ = 0, running_ = 0;

@@ -46,16 +46,23 @@ double MinEigenvalue(const MatrixXd& a) {
 
 MatrixXd Symmetrised(const MatrixXd& a) { return 0.5 * (a + a.transpose()); }
 
-// min(α, τ·sup{β ≥ 0 : I + β S ⪰ 0}) for symmetric S and the step α allowed so far. A
-// Cholesky factorisation of I + (α/τ) S settles the common case that the block does not
-// shorten the step; only otherwise are its eigenvalues computed (without `eigenvalues`: 0).
-double StepLength(const MatrixXd& s, double tau, double alpha, bool eigenvalues = true) {
+// Whether I + (α/τ) S ≻ 0 for symmetric S (Cholesky): the step α keeps τ of the way to the
+// boundary of the block.
+bool StepFits(const MatrixXd& s, double tau, double alpha) {
   MatrixXd trial = (alpha / tau) * s;
   trial.diagonal().array() += 1.0;
-  if (Eigen::LLT<MatrixXd>(trial).info() == Eigen::Success) return alpha;
-  if (!eigenvalues) return 0.0;
+  return Eigen::LLT<MatrixXd>(trial).info() == Eigen::Success;
+}
+
+// min(α, τ·sup{β ≥ 0 : I + β S ⪰ 0}) from the eigenvalues of S.
+double EigenStepLimit(const MatrixXd& s, double tau, double alpha) {
   const double lambda = MinEigenvalue(s);
   return lambda < 0.0 ? std::min(alpha, -tau / lambda) : alpha;
+}
+
+// The same, with the eigenvalues computed only when the step α allowed so far does not fit.
+double StepLength(const MatrixXd& s, double tau, double alpha) {
+  return StepFits(s, tau, alpha) ? alpha : EigenStepLimit(s, tau, alpha);
 }
 
 // NT scaling data of one block at (X, Y).
@@ -85,11 +92,12 @@ bool ComputeScaling(const MatrixXd& X, const MatrixXd& Y, Scaling* s) {
 }
 
 // The Schur-complement system M Δx = rhs. Jacobi-equilibrated (D M D, D = diag(M)^−½), then
-// Cholesky (internal::DenseCholesky: tiled on the threads for large M); when that breaks down (late on the path M is singular to working precision) a
-// pivoted LDLᵀ of the same matrix, without any diagonal shift: what matters is a small
-// residual ‖M Δx − rhs‖ (it is the dual infeasibility of the next iterate), which a
-// backward-stable factorisation gives even where Δx itself is ill-determined, and a shifted
-// Cholesky does not. Iterative refinement against M follows either way.
+// Cholesky (internal::DenseCholesky: tiled on the threads for large M); when that breaks down (late
+// on the path M is singular to working precision) a pivoted LDLᵀ of the same matrix, without any
+// diagonal shift: what matters is a small residual ‖M Δx − rhs‖ (it is the dual infeasibility of
+// the next iterate), which a backward-stable factorisation gives even where Δx itself is
+// ill-determined, and a shifted Cholesky does not. Iterative refinement against M follows either
+// way.
 class SchurSolver {
  public:
   // Takes M (full symmetric; overwritten by D M D).
@@ -333,27 +341,20 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   // is tried at α = 1 (Cholesky); the first that fails (in block order) gives α₀ from its
   // eigenvalues; every other failing block is tried at α₀, and only those that fail again
   // compute theirs. The result is the minimum of those limits, which no thread count changes.
-  std::vector<char> fits_p(static_cast<size_t>(nb)), fits_d(static_cast<size_t>(nb));
-  std::vector<double> limit_p(static_cast<size_t>(nb)), limit_d(static_cast<size_t>(nb));
+  std::vector<char> fits(static_cast<size_t>(nb));
+  std::vector<double> limit(static_cast<size_t>(nb));
+  auto step_length = [&](const std::vector<MatrixXd>& S) {
+    for_blocks([&](int j) { fits[j] = StepFits(S[j], tau, 1.0); });
+    const int first = static_cast<int>(std::find(fits.begin(), fits.end(), 0) - fits.begin());
+    if (first == nb) return 1.0;
+    const double alpha0 = EigenStepLimit(S[first], tau, 1.0);
+    for_blocks(
+        [&](int j) { limit[j] = fits[j] || j == first ? 1.0 : StepLength(S[j], tau, alpha0); });
+    return std::min(alpha0, *std::min_element(limit.begin(), limit.end()));
+  };
   auto step_lengths = [&](double* alpha_p, double* alpha_d) {
-    for_blocks([&](int j) {
-      fits_p[j] = StepLength(Sx[j], tau, 1.0, /*eigenvalues=*/false) == 1.0;
-      fits_d[j] = StepLength(Sy[j], tau, 1.0, /*eigenvalues=*/false) == 1.0;
-    });
-    auto first_alpha = [&](const std::vector<MatrixXd>& S, const std::vector<char>& fits,
-                           int* first) {
-      *first = static_cast<int>(std::find(fits.begin(), fits.end(), 0) - fits.begin());
-      return *first < nb ? StepLength(S[*first], tau, 1.0) : 1.0;
-    };
-    int first_p = nb, first_d = nb;
-    const double a0_p = first_alpha(Sx, fits_p, &first_p);
-    const double a0_d = first_alpha(Sy, fits_d, &first_d);
-    for_blocks([&](int j) {
-      limit_p[j] = fits_p[j] || j == first_p ? 1.0 : StepLength(Sx[j], tau, a0_p);
-      limit_d[j] = fits_d[j] || j == first_d ? 1.0 : StepLength(Sy[j], tau, a0_d);
-    });
-    *alpha_p = std::min(a0_p, *std::min_element(limit_p.begin(), limit_p.end()));
-    *alpha_d = std::min(a0_d, *std::min_element(limit_d.begin(), limit_d.end()));
+    *alpha_p = step_length(Sx);
+    *alpha_d = step_length(Sy);
   };
   // Directions for the scaled complementarity target D_X + D_Y = Dp − Λ (see the file
   // comment; Dp is formed without the cancellation of −Λ against Λ): solves

@@ -37,7 +37,8 @@ bool SameBits(const VectorXd& a, const VectorXd& b) {
 
 TEST(DenseCholeskyTest, TiledFactorSolvesLikeEigensLlt) {
   // Sizes on and off the tile grid.
-  for (Eigen::Index n : {kTiledCholeskyMinRows, kTiledCholeskyMinRows + 37, kTiledCholeskyMinRows + 200}) {
+  for (Eigen::Index n :
+       {kTiledCholeskyMinRows, kTiledCholeskyMinRows + 37, kTiledCholeskyMinRows + 200}) {
     SCOPED_TRACE(n);
     const MatrixXd a = SpdMatrix(n, 8.0, static_cast<unsigned>(n));
     std::mt19937 rng(1);

@@ -162,8 +162,8 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
     return out;
   }
   if (cancelled()) return stop();
-  const ObserverSchedule observers = DesignObserverSchedule(out.plant, opts.weights, result.speeds,
-                                                            opts.threads);
+  const ObserverSchedule observers =
+      DesignObserverSchedule(out.plant, opts.weights, result.speeds, opts.threads);
   if (!observers.ok()) {
     out.status =
         Status::Failure(observers.status.code(), "observer: " + observers.status.message());
