@@ -333,6 +333,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   const int max_iterations = std::min(settings.max_iterations, options.max_iterations);
   double best_merit = std::numeric_limits<double>::infinity();
   int stalled = 0;
+  int blocked = 0;  // consecutive iterations with both steps below 1e-3
 
   // Step lengths of (ΔX, ΔY), each at most 1 and τ of the way to the boundary, from the scaled
   // directions Sx_j = Wᵀ ΔX W and Sy_j = Λ^-½ D_Y Λ^-½ (X + αΔX ⪰ 0 ⟺ I + α Sx ⪰ 0, and
@@ -457,7 +458,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     if (merit < 0.9 * best_merit) {
       best_merit = merit;
       stalled = 0;
-    } else if (++stalled >= settings.stall_iterations) {
+    } else if (++stalled >= settings.stall_iterations || blocked >= settings.blocked_iterations) {
       result.iterations = iteration;
       return fail(SdpStatus::kNumericalError,
                   "primal-dual: no progress (infeasible or ill-posed suspect)");
@@ -551,6 +552,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       return fail(SdpStatus::kNumericalError,
                   "primal-dual: no step keeps the iterate inside the cone");
     }
+    blocked = std::max(alpha_p, alpha_d) < 1e-3 ? blocked + 1 : 0;
     x += alpha_p * dx;
     X.swap(X_new);
     Y.swap(Y_new);

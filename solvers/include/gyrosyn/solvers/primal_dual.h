@@ -40,6 +40,10 @@ struct PrimalDualSettings {
   /// method gives up (ill-conditioned problems stall near the optimum: the barrier fallback
   /// then finishes from the best iterate).
   int stall_iterations = 8;
+  /// Consecutive iterations whose longer step (max of primal and dual) is below 1e-3 after
+  /// which the method gives up at once: the same stall, seen before the merit test sees it
+  /// (SDPLIB control7 took 8 such steps before; none of them ever recovered).
+  int blocked_iterations = 3;
   /// Converged when ⟨X, Y⟩ and |cᵀx − dual| are ≤ SdpOptions::tolerance·(1 + |cᵀx| + |dual|)
   /// (the relative gap of DIMACS and CSDP) and the residuals ‖R‖/(1 + ‖F(0)‖) and
   /// ‖r‖/(1 + ‖c‖) are ≤ this.
