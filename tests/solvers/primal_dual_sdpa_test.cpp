@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "gyrosyn/solvers/barrier.h"
 #include "gyrosyn/solvers/primal_dual.h"
 #include "gyrosyn/solvers/sdp_solver.h"
 #include "gyrosyn/solvers/sdpa_format.h"
@@ -93,6 +94,28 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
         << r.BriefReport();
     ExpectCertified(p, r);
   }
+}
+
+// Near the optimum of control4 the Cholesky factorisation of the Newton matrix breaks down and
+// the steps collapse (1e-4 … 1e-11). The blocked-step rule gives up 3 iterations into that
+// collapse instead of waiting for the 8-iteration merit test, and hands the fallback the same
+// best iterate.
+TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBestIterate) {
+  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control4.dat-s");
+  SdpLmiBarrier barrier(p);
+  PrimalDualSettings merit_only;
+  merit_only.blocked_iterations = 1000;
+  const SdpResult slow = SolvePrimalDual(barrier, p.c, SdpOptions{}, merit_only);
+  const SdpResult fast = SolvePrimalDual(barrier, p.c, SdpOptions{}, PrimalDualSettings{});
+  ASSERT_EQ(slow.status, SdpStatus::kNumericalError) << slow.BriefReport();
+  ASSERT_EQ(fast.status, SdpStatus::kNumericalError) << fast.BriefReport();
+  EXPECT_LE(fast.iterations + 3, slow.iterations);
+  ASSERT_EQ(fast.x.size(), p.num_vars());
+  ASSERT_EQ(slow.x.size(), p.num_vars());
+  const double fast_objective = p.c.dot(fast.x), slow_objective = p.c.dot(slow.x);
+  EXPECT_LE(std::abs(fast_objective - slow_objective), 1e-8 * std::abs(slow_objective));
+  EXPECT_LE(std::abs(fast_objective - 19.79423), 1e-4 * 19.79423);
+  for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GT(MinEig(p.BlockValue(j, fast.x)), 0.0);
 }
 
 // hinf problems are ill-conditioned (SDPLIB gives 3–6 digits); the primal-dual method or its
