@@ -296,10 +296,16 @@ class SimulateCommand : public Command {
     } catch (const std::exception& e) {
       plot_warnings.push_back(std::string("critical speeds: ") + e.what());
     }
-    PlotRunUp((dir / "runup.png").string(), runup_csv, response_csv, runs, criticals, ny, nu,
-              &plot_warnings);
-    PlotResponse((dir / "unbalance_response.png").string(), response_csv, responses, ny, nu,
-                 &plot_warnings);
+    {
+      PlotBatch plots;  // the two gnuplots render side by side (their CSVs are written)
+      PlotRunUp((dir / "runup.png").string(), runup_csv, response_csv, runs, criticals, ny, nu,
+                &plot_warnings);
+      PlotResponse((dir / "unbalance_response.png").string(), response_csv, responses, ny, nu,
+                   &plot_warnings);
+      for (const auto& [png, error] : plots.Finish()) {
+        plot_warnings.push_back(fs::path(png).filename().string() + ": " + error);
+      }
+    }
     for (const auto& w : plot_warnings) std::cerr << "gyrosyn simulate: warning: " << w << "\n";
 
     const double wall =

@@ -2,10 +2,14 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 namespace gyrosyn::synthesis {
@@ -110,6 +114,68 @@ TEST(Output, GnuplotRendersPngOrExplainsWhy) {
   EXPECT_FALSE(RenderGnuplotPng((dir / "q.png").string(), "plot this is not gnuplot", &bad_error));
   EXPECT_FALSE(bad_error.empty());
   EXPECT_FALSE(fs::exists(dir / "q.png"));
+}
+
+// Every file in `dir` (the temporaries "<name>.tmp.<pid>…" included).
+std::vector<std::string> Listing(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST(Output, PlotBatchRendersSideBySideAndReportsEachFailure) {
+  const fs::path dir = TempDir("batch");
+  {
+    std::string probe;
+    if (!RenderGnuplotPng((dir / "probe.png").string(), "plot x", &probe)) {
+      GTEST_SKIP() << "gnuplot unavailable: " << probe;
+    }
+    fs::remove(dir / "probe.png");
+  }
+  PlotBatch batch;
+  std::string error;
+  // Inside the batch every call only starts its gnuplot.
+  EXPECT_TRUE(RenderGnuplotPng((dir / "a.png").string(), "plot sin(x)", &error));
+  EXPECT_TRUE(RenderGnuplotPng((dir / "bad.png").string(), "plot this is not gnuplot", &error));
+  EXPECT_TRUE(RenderGnuplotPng((dir / "b.png").string(), "plot cos(x)", &error));
+  EXPECT_TRUE(error.empty());
+  const auto failed = batch.Finish();
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].first, (dir / "bad.png").string());
+  EXPECT_THAT(failed[0].second, ::testing::HasSubstr("gnuplot failed"));
+  EXPECT_EQ(Listing(dir), (std::vector<std::string>{"a.png", "b.png"}));
+  // After Finish the batch is closed: the next call renders at once again.
+  EXPECT_FALSE(RenderGnuplotPng((dir / "c.png").string(), "plot this is not gnuplot", &error));
+  EXPECT_FALSE(error.empty());
+}
+
+TEST(Output, PlotBatchLeftWithoutFinishLeavesNothing) {
+  const fs::path dir = TempDir("batch_abandoned");
+  {
+    PlotBatch batch;
+    std::string error;
+    RenderGnuplotPng((dir / "a.png").string(), "plot sin(x)", &error);
+  }
+  EXPECT_TRUE(Listing(dir).empty());
+}
+
+TEST(Output, PlotBatchInsideAFileSetCommitsWithTheSet) {
+  const fs::path dir = TempDir("batch_set");
+  std::string probe;
+  if (!RenderGnuplotPng((dir / "probe.png").string(), "plot x", &probe)) {
+    GTEST_SKIP() << "gnuplot unavailable: " << probe;
+  }
+  fs::remove(dir / "probe.png");
+  FileSet set;
+  PlotBatch batch;
+  std::string error;
+  RenderGnuplotPng((dir / "a.png").string(), "plot sin(x)", &error);
+  WriteFileAtomic((dir / "t.txt").string(), "x");
+  EXPECT_TRUE(batch.Finish().empty());
+  EXPECT_FALSE(fs::exists(dir / "a.png"));  // pending with the set
+  set.Commit();
+  EXPECT_EQ(Listing(dir), (std::vector<std::string>{"a.png", "t.txt"}));
 }
 
 }  // namespace

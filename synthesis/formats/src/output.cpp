@@ -299,8 +299,19 @@ void WriteCsvAtomic(const std::string& path, const std::vector<std::string>& hea
   WriteFileAtomic(path, out.str());
 }
 
-bool RenderGnuplotPng(const std::string& png_path, const std::string& script, std::string* error,
-                      int width, int height) {
+namespace {
+
+// A gnuplot child started on a script: its PNG, script and log under temporary names.
+struct PendingPlot {
+  pid_t pid = -1;
+  std::string png_path, tmp_png, tmp_script, tmp_log;
+};
+
+thread_local PlotBatch* active_batch = nullptr;
+
+// Writes the script and forks gnuplot on it; false (with *error) if it cannot start.
+bool StartGnuplot(const std::string& png_path, const std::string& script, int width, int height,
+                  PendingPlot* plot, std::string* error) {
   auto fail = [&](const std::string& why) {
     if (error) *error = why;
     return false;
@@ -311,55 +322,122 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
   } catch (const std::exception& e) {
     return fail(e.what());
   }
-  const std::string tmp_png = TempPathFor(png_path) + ".png";
-  const std::string tmp_script = TempPathFor(png_path) + ".gp";
-  const std::string tmp_log = TempPathFor(png_path) + ".log";
+  plot->png_path = png_path;
+  plot->tmp_png = TempPathFor(png_path) + ".png";
+  plot->tmp_script = TempPathFor(png_path) + ".gp";
+  plot->tmp_log = TempPathFor(png_path) + ".log";
   {
-    std::ofstream out(tmp_script);
-    if (!out) return fail("cannot write gnuplot script '" + tmp_script + "'");
+    std::ofstream out(plot->tmp_script);
+    if (!out) return fail("cannot write gnuplot script '" + plot->tmp_script + "'");
     out << "set terminal pngcairo size " << width << "," << height << " enhanced font 'Sans,10'\n"
-        << "set output '" << tmp_png << "'\n"
+        << "set output '" << plot->tmp_png << "'\n"
         << (active_set != nullptr ? active_set->RewritePaths(script) : script)
         << "\nunset output\n";
   }
   const pid_t pid = ::fork();
-  if (pid < 0) return fail("fork failed");
+  if (pid < 0) {
+    std::error_code ec;
+    fs::remove(plot->tmp_script, ec);
+    return fail("fork failed");
+  }
   if (pid == 0) {
     // Child: gnuplot's messages go to a log that is shown only when something breaks.
-    std::FILE* log = std::fopen(tmp_log.c_str(), "w");
+    std::FILE* log = std::fopen(plot->tmp_log.c_str(), "w");
     if (log) {
       ::dup2(fileno(log), STDOUT_FILENO);
       ::dup2(fileno(log), STDERR_FILENO);
     }
-    ::execlp("gnuplot", "gnuplot", tmp_script.c_str(), static_cast<char*>(nullptr));
+    ::execlp("gnuplot", "gnuplot", plot->tmp_script.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
+  plot->pid = pid;
+  return true;
+}
+
+// Waits for the child, removes the script and log, and commits the PNG (renamed into place, or
+// handed to the open FileSet; with `commit` false it is removed); false (with *error) when
+// gnuplot failed.
+bool FinishGnuplot(PendingPlot* plot, std::string* error, bool commit = true) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
   int status = 0;
-  ::waitpid(pid, &status, 0);
+  while (::waitpid(plot->pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  plot->pid = -1;
   std::error_code ec;
-  fs::remove(tmp_script, ec);
+  fs::remove(plot->tmp_script, ec);
   std::string messages;
   {
-    std::ifstream in(tmp_log);
+    std::ifstream in(plot->tmp_log);
     std::string line, last;
     while (std::getline(in, line)) {
       if (!line.empty() && line.find_first_not_of(" ^") != std::string::npos) last = line;
     }
     messages = last;
   }
-  fs::remove(tmp_log, ec);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(tmp_png)) {
-    fs::remove(tmp_png, ec);
+  fs::remove(plot->tmp_log, ec);
+  if (!commit) {
+    fs::remove(plot->tmp_png, ec);
+    return false;
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(plot->tmp_png)) {
+    fs::remove(plot->tmp_png, ec);
     if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return fail("gnuplot not found on PATH");
-    return fail("gnuplot failed on the plot script for '" + png_path + "'" +
+    return fail("gnuplot failed on the plot script for '" + plot->png_path + "'" +
                 (messages.empty() ? std::string() : ": " + messages));
   }
   try {
-    CommitTemp(tmp_png, png_path);
+    CommitTemp(plot->tmp_png, plot->png_path);
   } catch (const std::exception& e) {
     return fail(e.what());
   }
   return true;
+}
+
+}  // namespace
+
+struct PlotBatch::Pending : PendingPlot {};
+
+PlotBatch::PlotBatch() : outer_(active_batch) { active_batch = this; }
+
+PlotBatch::~PlotBatch() {
+  if (active_batch == this) active_batch = outer_;
+  for (Pending& plot : pending_) {
+    if (plot.pid < 0) continue;
+    // Not finished (an exception on the way): the child is reaped and nothing of it stays.
+    std::string ignored;
+    FinishGnuplot(&plot, &ignored, /*commit=*/false);
+  }
+}
+
+std::vector<std::pair<std::string, std::string>> PlotBatch::Finish() {
+  if (active_batch == this) active_batch = outer_;
+  std::vector<std::pair<std::string, std::string>> failed = std::move(failed_);
+  failed_.clear();
+  for (Pending& plot : pending_) {
+    std::string error;
+    if (!FinishGnuplot(&plot, &error)) failed.emplace_back(plot.png_path, error);
+  }
+  pending_.clear();
+  return failed;
+}
+
+bool RenderGnuplotPng(const std::string& png_path, const std::string& script, std::string* error,
+                      int width, int height) {
+  PendingPlot plot;
+  if (active_batch != nullptr) {
+    std::string why;
+    if (!StartGnuplot(png_path, script, width, height, &plot, &why)) {
+      active_batch->failed_.emplace_back(png_path, why);
+    } else {
+      active_batch->pending_.push_back(PlotBatch::Pending{plot});
+    }
+    return true;
+  }
+  if (!StartGnuplot(png_path, script, width, height, &plot, error)) return false;
+  return FinishGnuplot(&plot, error);
 }
 
 }  // namespace gyrosyn::synthesis

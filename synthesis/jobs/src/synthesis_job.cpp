@@ -50,7 +50,9 @@ std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outco
   EnsureDirectory(dir);
   RemoveStaleTemporaries(dir);
   FileSet set;  // gains.{json,mat,csv,h} and the plot appear together or not at all
-  WriteGainFiles(outcome.table, dir);
+  // The plots carry their data inline, so both gnuplots start first and render side by side
+  // while the gain files are written.
+  PlotBatch plots;
   std::string plot_error;
   if (!PlotVerification(outcome.verification, outcome.table.speeds, dir + "/verification.png",
                         &plot_error)) {
@@ -59,6 +61,10 @@ std::vector<std::string> WriteSynthesisJobFiles(const SynthesisJobOutcome& outco
   if (outcome.table.iso_gs.checked &&
       !PlotIsoMargins(outcome.table, outcome.full, dir + "/iso14839.png", &plot_error)) {
     warnings.push_back("iso14839.png: " + plot_error);
+  }
+  WriteGainFiles(outcome.table, dir);
+  for (const auto& [png, error] : plots.Finish()) {
+    warnings.push_back(std::filesystem::path(png).filename().string() + ": " + error);
   }
   set.Commit();
   return warnings;

@@ -63,10 +63,32 @@ void WriteMatFile(const std::string& path, const std::map<std::string, Eigen::Ma
 void WriteCsvAtomic(const std::string& path, const std::vector<std::string>& header,
                     const std::vector<std::vector<double>>& rows);
 
+/// Plots rendered side by side. While a PlotBatch is open on a thread, RenderGnuplotPng starts
+/// its gnuplot and returns true at once; Finish() waits for them all, renames each PNG into place
+/// (or hands it to the open FileSet) and returns (PNG path, error) for every plot that failed.
+/// Scripts are written when the plot starts, so the files a plot reads must exist by then. A
+/// batch destroyed without Finish() (an exception on the way) reaps its children and removes
+/// their temporaries: no PNG of it appears.
+class PlotBatch {
+ public:
+  PlotBatch();
+  ~PlotBatch();
+  PlotBatch(const PlotBatch&) = delete;
+  PlotBatch& operator=(const PlotBatch&) = delete;
+  std::vector<std::pair<std::string, std::string>> Finish();
+
+ private:
+  struct Pending;
+  friend bool RenderGnuplotPng(const std::string&, const std::string&, std::string*, int, int);
+  PlotBatch* outer_;
+  std::vector<Pending> pending_;
+  std::vector<std::pair<std::string, std::string>> failed_;
+};
+
 /// Runs gnuplot on `script` (which must set its own output PNG via `png_path`): the script is
 /// prefixed with "set terminal pngcairo/png size W,H; set output '<tmp>'" and the PNG renamed into
 /// place on success. Returns false (with *error) when gnuplot is missing or fails — plots are
-/// optional, numbers are not.
+/// optional, numbers are not. Inside an open PlotBatch it only starts gnuplot (see there).
 bool RenderGnuplotPng(const std::string& png_path, const std::string& script, std::string* error,
                       int width = 1000, int height = 650);
 
