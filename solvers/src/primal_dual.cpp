@@ -96,8 +96,10 @@ bool ComputeScaling(const MatrixXd& X, const MatrixXd& Y, Scaling* s) {
 // on the path M is singular to working precision) a pivoted LDLᵀ of the same matrix, without any
 // diagonal shift: what matters is a small residual ‖M Δx − rhs‖ (it is the dual infeasibility of
 // the next iterate), which a backward-stable factorisation gives even where Δx itself is
-// ill-determined, and a shifted Cholesky does not. Iterative refinement against M follows either
-// way.
+// ill-determined, and a shifted Cholesky does not. Only when the LDLᵀ direction makes both steps
+// collapse is the iteration redone from a shifted Cholesky (RefactoriseShifted): its Δx trades
+// a larger residual for a usable step (SDPLIB control5–7). Iterative refinement against M
+// follows every factorisation.
 class SchurSolver {
  public:
   // Takes M (full symmetric; overwritten by D M D).
@@ -110,12 +112,31 @@ class SchurSolver {
       scale_(i) = h > 0.0 && std::isfinite(h) ? 1.0 / std::sqrt(h) : 1.0;
     }
     *M = scale_.asDiagonal() * (*M) * scale_.asDiagonal();
+    shifted_ = false;
     pivoted_ = !cholesky_.Compute(*M, threads);
     if (!pivoted_) return true;
     ldlt_.compute(*M);
     return ldlt_.info() == Eigen::Success;
   }
   bool pivoted() const { return pivoted_; }
+  bool shifted() const { return shifted_; }
+
+  // After a pivoted factorisation: Cholesky of M + δI instead (δ = 1e-14, 1e-13, … on the
+  // equilibrated M, whose diagonal is 1), still refined against M. It damps the direction's
+  // component in M's numerical null space, which the backward-stable LDLᵀ leaves huge.
+  bool RefactoriseShifted(int threads) {
+    if (!pivoted_) return false;
+    MatrixXd S = *M_;
+    for (double delta = 1e-14; delta < 1e-6; delta *= 10.0) {
+      S.diagonal().array() += delta - (delta > 1e-14 ? delta / 10.0 : 0.0);
+      if (cholesky_.Compute(S, threads)) {
+        pivoted_ = false;
+        shifted_ = true;
+        return true;
+      }
+    }
+    return false;
+  }
 
   bool Solve(const VectorXd& rhs, VectorXd* x) const {
     const VectorXd b = rhs.cwiseProduct(scale_);
@@ -143,6 +164,7 @@ class SchurSolver {
   internal::DenseCholesky cholesky_;
   Eigen::LDLT<MatrixXd, Eigen::Lower> ldlt_;
   bool pivoted_ = false;
+  bool shifted_ = false;
 };
 
 // The Newton matrix M(G) of one iteration, assembled and factorised once, solved twice: densely
@@ -164,8 +186,11 @@ class SchurComplement {
   bool sparse() const { return sparse_; }
   std::string Describe() const {
     if (sparse_) return sparse_system_.status();
+    if (dense_solver_.shifted()) return "dense (shifted Cholesky)";
     return dense_solver_.pivoted() ? "dense (pivoted LDLT)" : "dense";
   }
+  // Dense and pivoted: refactorises M shifted (SchurSolver::RefactoriseShifted).
+  bool RetryShifted(int threads) { return !sparse_ && dense_solver_.RefactoriseShifted(threads); }
 
   // M(G); false if it cannot be assembled.
   bool Assemble(const std::vector<MatrixXd>& G) {
@@ -471,54 +496,63 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     }
     for_blocks([&](int j) { work[j].noalias() = G[j] * R[j] * G[j]; });
     lmi.Adjoint(work, &grg_adjoint);
-    // Predictor (σ = 0, no correction): Dp = 0. Factorises M (shared with the corrector).
+    // Predictor (σ = 0, no correction): Dp = 0, then Mehrotra's corrector, from one
+    // factorisation of M (made by the predictor when `factorise`). Null on success, else why.
     std::vector<MatrixXd> Dp(static_cast<size_t>(nb));
-    for (int j = 0; j < nb; ++j) Dp[j].setZero(lmi.block_dim(j), lmi.block_dim(j));
-    if (!directions(Dp, true)) {
-      result.iterations = iteration;
-      return fail(SdpStatus::kNumericalError,
-                  "primal-dual: Newton matrix is not positive definite");
-    }
-    double alpha_p = 0.0, alpha_d = 0.0;
-    step_lengths(&alpha_p, &alpha_d);
-    // Predicted complementarity and Mehrotra's centring parameter; D_X = Λ^½ Sx Λ^½ and
-    // D_Y = Λ^½ Sy Λ^½ are the scaled predictor directions.
-    double xy_affine = 0.0;
-    for_blocks([&](int j) {
-      const VectorXd root = scaling[j].lambda.cwiseSqrt();
-      DXa[j] = root.asDiagonal() * Sx[j] * root.asDiagonal();
-      DYa[j] = root.asDiagonal() * Sy[j] * root.asDiagonal();
-    });
-    for (int j = 0; j < nb; ++j) {
-      // tr((Λ + α_p D_X)(Λ + α_d D_Y))
-      const VectorXd& lambda = scaling[j].lambda;
-      xy_affine += lambda.squaredNorm() + alpha_p * lambda.dot(DXa[j].diagonal()) +
-                   alpha_d * lambda.dot(DYa[j].diagonal()) +
-                   alpha_p * alpha_d * DXa[j].cwiseProduct(DYa[j]).sum();
-    }
-    const double ratio = std::clamp(xy_affine / xy, 0.0, 1.0);
-    const double shortest = std::min(alpha_p, alpha_d);
-    const double sigma = std::min(1.0, std::pow(ratio, std::max(1.0, 3.0 * shortest * shortest)));
+    double alpha_p = 0.0, alpha_d = 0.0, sigma = 0.0;
+    auto predict_and_correct = [&](bool factorise) -> const char* {
+      for (int j = 0; j < nb; ++j) Dp[j].setZero(lmi.block_dim(j), lmi.block_dim(j));
+      if (!directions(Dp, factorise)) return "primal-dual: Newton matrix is not positive definite";
+      step_lengths(&alpha_p, &alpha_d);
+      // Predicted complementarity and Mehrotra's centring parameter; D_X = Λ^½ Sx Λ^½ and
+      // D_Y = Λ^½ Sy Λ^½ are the scaled predictor directions.
+      double xy_affine = 0.0;
+      for_blocks([&](int j) {
+        const VectorXd root = scaling[j].lambda.cwiseSqrt();
+        DXa[j] = root.asDiagonal() * Sx[j] * root.asDiagonal();
+        DYa[j] = root.asDiagonal() * Sy[j] * root.asDiagonal();
+      });
+      for (int j = 0; j < nb; ++j) {
+        // tr((Λ + α_p D_X)(Λ + α_d D_Y))
+        const VectorXd& lambda = scaling[j].lambda;
+        xy_affine += lambda.squaredNorm() + alpha_p * lambda.dot(DXa[j].diagonal()) +
+                     alpha_d * lambda.dot(DYa[j].diagonal()) +
+                     alpha_p * alpha_d * DXa[j].cwiseProduct(DYa[j]).sum();
+      }
+      const double ratio = std::clamp(xy_affine / xy, 0.0, 1.0);
+      const double shortest = std::min(alpha_p, alpha_d);
+      sigma = std::min(1.0, std::pow(ratio, std::max(1.0, 3.0 * shortest * shortest)));
 
-    // Corrector: Dp = (2σμ I − (D_X D_Y + D_Y D_X)) ./ (λ_a + λ_b) (Λ D + D Λ = rhs, + Λ).
-    for_blocks([&](int j) {
-      const VectorXd& lambda = scaling[j].lambda;
-      const int dim = static_cast<int>(lambda.size());
-      MatrixXd& D = Dp[j];
-      if (settings.second_order) {
-        D.noalias() = -DXa[j] * DYa[j];
-        D = (D + D.transpose()).eval();
-      }
-      D.diagonal().array() += 2.0 * sigma * mu;
-      for (int b = 0; b < dim; ++b) {
-        for (int a = 0; a < dim; ++a) D(a, b) /= lambda(a) + lambda(b);
-      }
-    });
-    if (!directions(Dp, false)) {
-      result.iterations = iteration;
-      return fail(SdpStatus::kNumericalError, "primal-dual: corrector solve failed");
+      // Corrector: Dp = (2σμ I − (D_X D_Y + D_Y D_X)) ./ (λ_a + λ_b) (Λ D + D Λ = rhs, + Λ).
+      for_blocks([&](int j) {
+        const VectorXd& lambda = scaling[j].lambda;
+        const int dim = static_cast<int>(lambda.size());
+        MatrixXd& D = Dp[j];
+        if (settings.second_order) {
+          D.noalias() = -DXa[j] * DYa[j];
+          D = (D + D.transpose()).eval();
+        }
+        D.diagonal().array() += 2.0 * sigma * mu;
+        for (int b = 0; b < dim; ++b) {
+          for (int a = 0; a < dim; ++a) D(a, b) /= lambda(a) + lambda(b);
+        }
+      });
+      if (!directions(Dp, false)) return "primal-dual: corrector solve failed";
+      step_lengths(&alpha_p, &alpha_d);
+      return nullptr;
+    };
+    const char* why = predict_and_correct(true);
+    // Late on the path M is singular to working precision: its Cholesky factorisation breaks
+    // down and the pivoted LDLᵀ's direction is huge in M's numerical null space, so both steps
+    // collapse. Such an iteration is redone from a Cholesky factorisation of M + δI.
+    if (why == nullptr && std::max(alpha_p, alpha_d) < settings.shifted_retry_step &&
+        schur.RetryShifted(threads)) {
+      why = predict_and_correct(false);
     }
-    step_lengths(&alpha_p, &alpha_d);
+    if (why != nullptr) {
+      result.iterations = iteration;
+      return fail(SdpStatus::kNumericalError, why);
+    }
     if (options.verbose) {
       std::fprintf(stderr, "[primal-dual]        steps %.3g %.3g  σ %.3g  Newton matrix %s\n",
                    alpha_p, alpha_d, sigma, schur.Describe().c_str());

@@ -103,10 +103,12 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
 TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBestIterate) {
   const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control4.dat-s");
   SdpLmiBarrier barrier(p);
-  PrimalDualSettings merit_only;
+  PrimalDualSettings blocked_rule;
+  blocked_rule.shifted_retry_step = 0.0;  // the collapse itself, not its repair
+  PrimalDualSettings merit_only = blocked_rule;
   merit_only.blocked_iterations = 1000;
   const SdpResult slow = SolvePrimalDual(barrier, p.c, SdpOptions{}, merit_only);
-  const SdpResult fast = SolvePrimalDual(barrier, p.c, SdpOptions{}, PrimalDualSettings{});
+  const SdpResult fast = SolvePrimalDual(barrier, p.c, SdpOptions{}, blocked_rule);
   ASSERT_EQ(slow.status, SdpStatus::kNumericalError) << slow.BriefReport();
   ASSERT_EQ(fast.status, SdpStatus::kNumericalError) << fast.BriefReport();
   EXPECT_LE(fast.iterations + 3, slow.iterations);
@@ -116,6 +118,35 @@ TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBest
   EXPECT_LE(std::abs(fast_objective - slow_objective), 1e-8 * std::abs(slow_objective));
   EXPECT_LE(std::abs(fast_objective - 19.79423), 1e-4 * 19.79423);
   for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GT(MinEig(p.BlockValue(j, fast.x)), 0.0);
+}
+
+// The repair of that collapse: an iteration whose steps collapse after a pivoted LDLᵀ is redone
+// from a shifted Cholesky factorisation. On control5 the primal-dual stage then ends with a best
+// iterate whose ⟨X,Y⟩ is 100× smaller (1.5e-7 against 2.1e-5), still strictly feasible and at
+// the optimum, and the whole solve stays optimal with its certificate.
+TEST(PrimalDualSdpaTest, ShiftedRetryCarriesThePrimalDualStageCloserToTheOptimum) {
+  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control5.dat-s");
+  SdpLmiBarrier barrier(p);
+  PrimalDualSettings no_retry;
+  no_retry.shifted_retry_step = 0.0;
+  const SdpResult plain = SolvePrimalDual(barrier, p.c, SdpOptions{}, no_retry);
+  const SdpResult retried = SolvePrimalDual(barrier, p.c, SdpOptions{}, PrimalDualSettings{});
+  ASSERT_EQ(plain.x.size(), p.num_vars()) << plain.BriefReport();
+  ASSERT_EQ(retried.x.size(), p.num_vars()) << retried.BriefReport();
+  EXPECT_GT(plain.duality_gap, 0.0);
+  EXPECT_GT(retried.duality_gap, 0.0);
+  EXPECT_LE(retried.duality_gap, 0.1 * plain.duality_gap)
+      << "plain " << plain.duality_gap << ", retried " << retried.duality_gap;
+  EXPECT_LE(std::abs(p.c.dot(retried.x) - 16.88360), 1e-6 * 16.88360);
+  for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GT(MinEig(p.BlockValue(j, retried.x)), 0.0);
+  const SdpResult whole = MakeSdpSolver("fast")->Solve(p);
+  ASSERT_EQ(whole.status, SdpStatus::kOptimal) << whole.BriefReport();
+  EXPECT_LE(std::abs(whole.objective - 16.88360), 1e-6 * 16.88360);
+  const Certificate c = Check(p, whole);
+  EXPECT_GE(c.primal_min_eig, -1e-9);
+  EXPECT_GE(c.dual_min_eig, -1e-9);
+  EXPECT_LE(c.dual_residual, 1e-5);
+  EXPECT_LE(c.relative_gap, 1e-6);
 }
 
 // hinf problems are ill-conditioned (SDPLIB gives 3–6 digits); the primal-dual method or its

@@ -44,6 +44,11 @@ struct PrimalDualSettings {
   /// which the method gives up at once: the same stall, seen before the merit test sees it
   /// (SDPLIB control7 took 8 such steps before; none of them ever recovered).
   int blocked_iterations = 3;
+  /// When the Newton matrix needed the pivoted LDLᵀ and both steps of the iteration came out
+  /// below this, the iteration is redone from a Cholesky factorisation of M + δI (δ from 1e-14
+  /// of the equilibrated diagonal up, refined against M): SDPLIB control6/7 then stay in the
+  /// primal-dual method until a relative gap near 1e-9 (0 disables it).
+  double shifted_retry_step = 1e-2;
   /// Converged when ⟨X, Y⟩ and |cᵀx − dual| are ≤ SdpOptions::tolerance·(1 + |cᵀx| + |dual|)
   /// (the relative gap of DIMACS and CSDP) and the residuals ‖R‖/(1 + ‖F(0)‖) and
   /// ‖r‖/(1 + ‖c‖) are ≤ this.
