@@ -168,7 +168,8 @@ def main():
             print(__doc__.strip())
             return 0
         if a == "--build":
-            build = args[k + 1]
+            # Absolute: the programs run in a scratch folder, where a relative path means nothing.
+            build = os.path.abspath(args[k + 1])
             k += 2
         elif a == "--repeat":
             repeat = max(1, int(args[k + 1]))
