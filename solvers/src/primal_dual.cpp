@@ -128,7 +128,7 @@ class SchurSolver {
     if (!pivoted_) return false;
     MatrixXd S = *M_;
     for (double delta = 1e-14; delta < 1e-6; delta *= 10.0) {
-      S.diagonal().array() += delta - (delta > 1e-14 ? delta / 10.0 : 0.0);
+      S.diagonal() = M_->diagonal().array() + delta;
       if (cholesky_.Compute(S, threads)) {
         pivoted_ = false;
         shifted_ = true;

@@ -124,15 +124,17 @@ std::vector<std::string> Listing(const fs::path& dir) {
   return names;
 }
 
+// Whether gnuplot renders here (a probe plot in `dir`, removed again); *why when not.
+bool GnuplotRenders(const fs::path& dir, std::string* why) {
+  if (!RenderGnuplotPng((dir / "probe.png").string(), "plot x", why)) return false;
+  fs::remove(dir / "probe.png");
+  return true;
+}
+
 TEST(Output, PlotBatchRendersSideBySideAndReportsEachFailure) {
   const fs::path dir = TempDir("batch");
-  {
-    std::string probe;
-    if (!RenderGnuplotPng((dir / "probe.png").string(), "plot x", &probe)) {
-      GTEST_SKIP() << "gnuplot unavailable: " << probe;
-    }
-    fs::remove(dir / "probe.png");
-  }
+  std::string probe;
+  if (!GnuplotRenders(dir, &probe)) GTEST_SKIP() << "gnuplot unavailable: " << probe;
   PlotBatch batch;
   std::string error;
   // Inside the batch every call only starts its gnuplot.
@@ -163,10 +165,7 @@ TEST(Output, PlotBatchLeftWithoutFinishLeavesNothing) {
 TEST(Output, PlotBatchInsideAFileSetCommitsWithTheSet) {
   const fs::path dir = TempDir("batch_set");
   std::string probe;
-  if (!RenderGnuplotPng((dir / "probe.png").string(), "plot x", &probe)) {
-    GTEST_SKIP() << "gnuplot unavailable: " << probe;
-  }
-  fs::remove(dir / "probe.png");
+  if (!GnuplotRenders(dir, &probe)) GTEST_SKIP() << "gnuplot unavailable: " << probe;
   FileSet set;
   PlotBatch batch;
   std::string error;

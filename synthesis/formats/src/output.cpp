@@ -299,13 +299,15 @@ void WriteCsvAtomic(const std::string& path, const std::vector<std::string>& hea
   WriteFileAtomic(path, out.str());
 }
 
-namespace {
-
 // A gnuplot child started on a script: its PNG, script and log under temporary names.
-struct PendingPlot {
+struct PlotBatch::Pending {
   pid_t pid = -1;
   std::string png_path, tmp_png, tmp_script, tmp_log;
 };
+
+namespace {
+
+using PendingPlot = PlotBatch::Pending;
 
 thread_local PlotBatch* active_batch = nullptr;
 
@@ -368,6 +370,11 @@ bool FinishGnuplot(PendingPlot* plot, std::string* error, bool commit = true) {
   plot->pid = -1;
   std::error_code ec;
   fs::remove(plot->tmp_script, ec);
+  if (!commit) {
+    fs::remove(plot->tmp_log, ec);
+    fs::remove(plot->tmp_png, ec);
+    return false;
+  }
   std::string messages;
   {
     std::ifstream in(plot->tmp_log);
@@ -378,10 +385,6 @@ bool FinishGnuplot(PendingPlot* plot, std::string* error, bool commit = true) {
     messages = last;
   }
   fs::remove(plot->tmp_log, ec);
-  if (!commit) {
-    fs::remove(plot->tmp_png, ec);
-    return false;
-  }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !fs::exists(plot->tmp_png)) {
     fs::remove(plot->tmp_png, ec);
     if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return fail("gnuplot not found on PATH");
@@ -397,8 +400,6 @@ bool FinishGnuplot(PendingPlot* plot, std::string* error, bool commit = true) {
 }
 
 }  // namespace
-
-struct PlotBatch::Pending : PendingPlot {};
 
 PlotBatch::PlotBatch() : outer_(active_batch) { active_batch = this; }
 
@@ -432,7 +433,7 @@ bool RenderGnuplotPng(const std::string& png_path, const std::string& script, st
     if (!StartGnuplot(png_path, script, width, height, &plot, &why)) {
       active_batch->failed_.emplace_back(png_path, why);
     } else {
-      active_batch->pending_.push_back(PlotBatch::Pending{plot});
+      active_batch->pending_.push_back(plot);
     }
     return true;
   }

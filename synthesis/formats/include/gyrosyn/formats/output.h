@@ -76,9 +76,10 @@ class PlotBatch {
   PlotBatch(const PlotBatch&) = delete;
   PlotBatch& operator=(const PlotBatch&) = delete;
   std::vector<std::pair<std::string, std::string>> Finish();
+  /// One started gnuplot (defined in output.cpp; opaque here).
+  struct Pending;
 
  private:
-  struct Pending;
   friend bool RenderGnuplotPng(const std::string&, const std::string&, std::string*, int, int);
   PlotBatch* outer_;
   std::vector<Pending> pending_;
