@@ -5,9 +5,11 @@
 // (docs/cli.md): the ISO 14839-3 margins of the GS and LQ loops on the full model (--strict also
 // fails when the GS zone is worse than --max-zone, default B), the sampled loop (--sample-time or
 // the file's sample time), the bearing-constant box (--perturb) and --max-sample-time.
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -68,6 +70,21 @@ void ParsePerturb(const std::string& text, double* ki, double* kx) {
   }
 }
 
+// --verification-modes: "auto" | "full" | an integer ≥ 1 (checked against the rotor later).
+int ParseVerificationModes(const std::string& text) {
+  if (text == "auto") return kVerificationModesAuto;
+  if (text == "full") return kVerificationModesFull;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno == ERANGE || v < 1 || v > 100000) {
+    throw std::invalid_argument(
+        "command line: --verification-modes: must be an integer ≥ 1, auto or full, got '" + text +
+        "'");
+  }
+  return static_cast<int>(v);
+}
+
 class VerifyCommand : public Command {
  public:
   void Configure(CLI::App& sub) override {
@@ -89,6 +106,10 @@ class VerifyCommand : public Command {
         ->check(CLI::Range(1e-9, 0.1));
     sub.add_flag("--max-sample-time", max_sample_time_,
                  "Bisect for the largest Ts with a stable sampled GS loop in zone ≤ --max-zone");
+    sub.add_option("--verification-modes", verification_modes_,
+                   "Model of the deployment checks: r_v modes per plane (r ≤ r_v ≤ 2n), full, or "
+                   "auto (default: the full model up to 200 states, else max(2r, 12)); the "
+                   "full-model poles are always checked");
   }
 
   int Run() override {
@@ -104,8 +125,22 @@ class VerifyCommand : public Command {
           std::to_string(table.outputs()) + " outputs, the rotor has " +
           std::to_string(full.inputs()) + " and " + std::to_string(full.outputs()));
     }
-    // The nominal full-model loops once, for check 3 and the ISO margins alike.
-    const NominalLoops nominal = CheckNominalLoops(table, full);
+    // The deployment checks' model (docs/synthesis.md#verification-model).
+    const int requested = ParseVerificationModes(verification_modes_);
+    int modes = 0;
+    try {
+      modes = VerificationModes(requested, rotor, table.plant.modes_per_plane);
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      throw std::invalid_argument("command line: --verification-modes" +
+                                  what.substr(what.find(':')));
+    }
+    std::optional<model::LpvPlant> verification;
+    if (modes > 0) verification = VerificationPlant(rotor, modes);
+    const model::LpvPlant& truth = verification ? *verification : full;
+    // The nominal loops once, for check 3 and the ISO margins alike.
+    const NominalLoops nominal =
+        CheckNominalLoops(table, full, nullptr, 1, verification ? &*verification : nullptr);
     const FullModelPoles poles = nominal.poles();
     VerificationOptions vopts;
     vopts.full_poles = &poles;
@@ -117,6 +152,7 @@ class VerifyCommand : public Command {
     DeploymentSettings deployment;
     deployment.perturb_ki = ki;
     deployment.perturb_kx = kx;
+    deployment.verification_modes = requested;
     if (sample_time_ > 0.0) {
       deployment.sample_time = sample_time_;
     } else if (!table.sampled.empty()) {
@@ -127,7 +163,7 @@ class VerifyCommand : public Command {
     MaxSampleTime max_ts;
     if (max_sample_time_) {
       max_ts = FindMaxSampleTime(
-          checked, full, DenseVerificationSpeeds(checked.plant.pmax, checked.options.grid_points),
+          checked, truth, DenseVerificationSpeeds(checked.plant.pmax, checked.options.grid_points),
           max_zone);
     }
     const bool zone_ok =
@@ -173,6 +209,7 @@ class VerifyCommand : public Command {
   std::string perturb_ = "ki=±10%,kx=±20%";
   double sample_time_ = 0.0;
   bool max_sample_time_ = false;
+  std::string verification_modes_ = "auto";
 };
 
 }  // namespace

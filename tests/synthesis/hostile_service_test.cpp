@@ -508,9 +508,12 @@ TEST(HostileServiceTest, SigtermEndsTheProcessInBoundedTimeAndCheckpointsTheRunn
                          dir.path() + "/server.log");
     ASSERT_TRUE(server.ok());
     auto c = server.Client();
-    // 200 nodes, 2 grid points: each verification speed is a 1608-state eigenvalue problem
-    // (seconds, not interruptible inside), so the job cannot stop within the 0.5 s grace.
-    id = Submit(*c, InlineRotorJob(SegmentRotor(199), 2));
+    // 200 nodes, 2 grid points, deployment checks on the full model: each verification speed
+    // is a 1608-state eigenvalue problem (seconds, not interruptible inside), so the job cannot
+    // stop within the 0.5 s grace.
+    json job = InlineRotorJob(SegmentRotor(199), 2);
+    job["verification"] = {{"model_modes", "full"}};
+    id = Submit(*c, job);
     const json verifying = WaitFor(
         *c, id,
         [](const json& s) { return s.at("progress").at("stage") == "verifying" || IsFinal(s); },

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 
+#include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/state_space.h"
 #include "gyrosyn/synthesis/verification.h"
 #include "parallel_for.h"
@@ -16,6 +18,10 @@ namespace gyrosyn::synthesis {
 namespace {
 
 bool Cancelled(const std::atomic<bool>* cancel) { return cancel != nullptr && cancel->load(); }
+
+/// A box corner checked on a verification model is reported UNDECIDED when its max Re λ lies
+/// within this many times the model's measured nominal error of zero.
+constexpr double kUndecidedErrorFactor = 10.0;
 
 std::string Fmt(const char* format, double x) {
   char buf[64];
@@ -98,7 +104,36 @@ std::vector<FieldError> DeploymentSettings::Check() const {
     errors.push_back({"verification.perturb_kx",
                       "must be a fraction in [0, 0.9], got " + Fmt("%.17g", perturb_kx)});
   }
+  if (verification_modes < kVerificationModesAuto) {
+    errors.push_back({"verification.model_modes",
+                      "must be an integer ≥ 1, \"auto\" or \"full\", got " +
+                          std::to_string(verification_modes)});
+  }
   return errors;
+}
+
+int VerificationModes(int requested, const model::RotorModel& rotor, int design_modes) {
+  const int max_r = rotor.dofs_per_plane;
+  if (requested == kVerificationModesFull) return 0;
+  if (requested == kVerificationModesAuto) {
+    if (4 * max_r <= kAutoFullModelStates) return 0;  // the full model has 8n = 4·(2n) states
+    const int r = std::min(max_r, std::max(2 * design_modes, 12));
+    return r == max_r ? 0 : r;
+  }
+  if (requested < std::max(1, design_modes) || requested > max_r) {
+    throw std::invalid_argument(
+        "verification.model_modes: must be an integer in [r, 2n] = [" +
+        std::to_string(std::max(1, design_modes)) + ", " + std::to_string(max_r) +
+        "] for this design and rotor (at least the design's modes per plane), \"auto\" or "
+        "\"full\", got " +
+        std::to_string(requested));
+  }
+  return requested;
+}
+
+model::LpvPlant VerificationPlant(const model::RotorModel& rotor, int modes) {
+  if (modes == 0) return model::FullModel(rotor);
+  return model::ReduceRotor(rotor, model::ReductionMethod::kModal, modes);
 }
 
 ContinuousCheck CheckContinuousLoop(const GainTable& table, const model::LpvPlant& full,
@@ -256,7 +291,8 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel,
-                                    const PerturbationCorner* nominal, int threads) {
+                                    const PerturbationCorner* nominal, int threads,
+                                    int verification_modes) {
   PerturbationSummary out;
   out.ki = ki;
   out.kx = kx;
@@ -272,8 +308,9 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
     PerturbationCorner corner;
     corner.ki_scale = ki_scale;
     corner.kx_scale = kx_scale;
-    const model::LpvPlant full = model::FullModel(PerturbBearings(rotor, ki_scale, kx_scale));
-    if (!CheckCorner(table, full, speeds, cancel, threads, &corner)) return PerturbationSummary{};
+    const model::LpvPlant truth =
+        VerificationPlant(PerturbBearings(rotor, ki_scale, kx_scale), verification_modes);
+    if (!CheckCorner(table, truth, speeds, cancel, threads, &corner)) return PerturbationSummary{};
     out.corners.push_back(corner);
   }
   auto worse = [](const IsoMargin& a, double a_re, const IsoMargin& b, double b_re) {
@@ -292,19 +329,108 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
 }
 
 FullModelPoles NominalLoops::poles() const {
+  if (model.reduced) return {speeds, full_gs_max_real, full_lq_max_real};
   return {speeds, gs.per_speed_max_real, lq.per_speed_max_real};
 }
 
+namespace {
+
+// |a − b| of two peaks, either of which may be ∞ (an unstable loop): 0 when both are.
+double PeakDifference(double a, double b) {
+  if (std::isinf(a) && std::isinf(b)) return 0.0;
+  return std::abs(a - b);
+}
+
+// The verification model's measured error (NominalLoops::model) and the full model's poles.
+bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& full,
+                              const model::LpvPlant& verification,
+                              const std::atomic<bool>* cancel, int threads, NominalLoops* out) {
+  const std::vector<double>& speeds = out->speeds;
+  const bool have_lq = table.lq.K.size() != 0;
+  VerificationModelReport& m = out->model;
+  m.reduced = true;
+  m.modes_per_plane = verification.modes_per_plane;
+  m.states = verification.states();
+  m.full_states = full.states();
+  // The full model's closed-loop eigenvalues at every dense speed, eigenvalues only (no Schur
+  // vectors, no eigenvectors, no sensitivity): check 3 stays exact.
+  out->full_gs_max_real.assign(speeds.size(), 0.0);
+  if (have_lq) out->full_lq_max_real.assign(speeds.size(), 0.0);
+  internal::ParallelFor(threads, speeds.size(), cancel, [&](size_t k) {
+    Eigen::MatrixXd K;
+    out->full_gs_max_real[k] = model::MaxRealPart(
+        ContinuousLoopMatrix(table, full, ControllerKind::kGainScheduled, speeds[k], &K));
+    if (have_lq) {
+      out->full_lq_max_real[k] =
+          model::MaxRealPart(ContinuousLoopMatrix(table, full, ControllerKind::kLq, speeds[k], &K));
+    }
+  });
+  if (Cancelled(cancel)) return false;
+  auto max_error = [&](const std::vector<double>& reduced, const std::vector<double>& exact) {
+    double e = 0.0;
+    for (size_t k = 0; k < exact.size(); ++k) {
+      if (std::isnan(reduced[k])) continue;  // QR failure there: no reduced value to compare
+      e = std::max(e, std::abs(reduced[k] - exact[k]));
+    }
+    return e;
+  };
+  m.gs_max_real_error = max_error(out->gs.per_speed_max_real, out->full_gs_max_real);
+  if (have_lq) m.lq_max_real_error = max_error(out->lq.per_speed_max_real, out->full_lq_max_real);
+  // Sensitivity peaks of the full model where they matter most: both ends of the range and the
+  // speeds of the worst nominal peaks.
+  std::vector<size_t> at = {0, speeds.size() - 1};
+  auto index_of = [&](double p) {
+    return static_cast<size_t>(std::lower_bound(speeds.begin(), speeds.end(), p) - speeds.begin());
+  };
+  at.push_back(index_of(out->gs.iso.worst_speed));
+  if (have_lq) at.push_back(index_of(out->lq.iso.worst_speed));
+  std::sort(at.begin(), at.end());
+  at.erase(std::unique(at.begin(), at.end()), at.end());
+  at.erase(std::remove_if(at.begin(), at.end(), [&](size_t k) { return k >= speeds.size(); }),
+           at.end());
+  std::vector<double> gs_peak(at.size(), 0.0), lq_peak(at.size(), 0.0);
+  internal::ParallelFor(threads, at.size(), cancel, [&](size_t i) {
+    Eigen::MatrixXd K;
+    const double p = speeds[at[i]];
+    Eigen::MatrixXd acl = ContinuousLoopMatrix(table, full, ControllerKind::kGainScheduled, p, &K);
+    gs_peak[i] = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K)).peak;
+    if (have_lq) {
+      acl = ContinuousLoopMatrix(table, full, ControllerKind::kLq, p, &K);
+      lq_peak[i] = SensitivityPeak(ObserverSensitivityLoop(acl, full.B, K)).peak;
+    }
+  });
+  if (Cancelled(cancel)) return false;
+  for (size_t i = 0; i < at.size(); ++i) {
+    m.peak_speeds.push_back(speeds[at[i]]);
+    m.gs_peak_error =
+        std::max(m.gs_peak_error, PeakDifference(out->gs.iso.per_speed[at[i]].peak, gs_peak[i]));
+    if (have_lq) {
+      m.lq_peak_error =
+          std::max(m.lq_peak_error, PeakDifference(out->lq.iso.per_speed[at[i]].peak, lq_peak[i]));
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
-                               const std::atomic<bool>* cancel, int threads) {
+                               const std::atomic<bool>* cancel, int threads,
+                               const model::LpvPlant* verification) {
   NominalLoops out;
   out.speeds = DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points);
+  const model::LpvPlant& truth = verification != nullptr ? *verification : full;
   out.gs =
-      CheckContinuousLoop(table, full, ControllerKind::kGainScheduled, out.speeds, cancel, threads);
+      CheckContinuousLoop(table, truth, ControllerKind::kGainScheduled, out.speeds, cancel, threads);
   if (Cancelled(cancel)) return NominalLoops{};
   if (table.lq.K.size() != 0) {
-    out.lq = CheckContinuousLoop(table, full, ControllerKind::kLq, out.speeds, cancel, threads);
+    out.lq = CheckContinuousLoop(table, truth, ControllerKind::kLq, out.speeds, cancel, threads);
     if (Cancelled(cancel)) return NominalLoops{};
+  }
+  out.model.states = out.model.full_states = full.states();
+  if (verification != nullptr &&
+      !MeasureVerificationModel(table, full, *verification, cancel, threads, &out)) {
+    return NominalLoops{};
   }
   out.checked = true;
   return out;
@@ -315,21 +441,44 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
                          const std::atomic<bool>* cancel, const NominalLoops* given) {
   const std::vector<double> speeds =
       DenseVerificationSpeeds(table->plant.pmax, table->options.grid_points);
+  const int modes =
+      VerificationModes(settings.verification_modes, rotor, table->plant.modes_per_plane);
+  // The verification model (the full model itself unless it is reduced).
+  std::optional<model::LpvPlant> reduced;
+  if (modes > 0) reduced = VerificationPlant(rotor, modes);
+  const model::LpvPlant& truth = reduced ? *reduced : full;
   NominalLoops computed;
-  if (given == nullptr || !given->checked || given->speeds != speeds) {
-    computed = CheckNominalLoops(*table, full, cancel, settings.threads);
+  if (given == nullptr || !given->checked || given->speeds != speeds ||
+      given->model.modes_per_plane != modes) {
+    computed = CheckNominalLoops(*table, full, cancel, settings.threads,
+                                 reduced ? &*reduced : nullptr);
     if (!computed.checked) return false;
     given = &computed;
   }
+  table->verification_model = given->model;
   PerturbationCorner nominal;
   const bool have_lq = table->lq.K.size() != 0;
   FillCorner(given->gs, have_lq ? &given->lq : nullptr, &nominal, &table->iso_gs, &table->iso_lq);
+  if (given->model.reduced) {
+    // The nominal point's stability is known exactly: the full model's poles.
+    auto worst = [](const std::vector<double>& v) {
+      double m = -std::numeric_limits<double>::infinity();
+      for (double x : v) m = std::max(m, x);
+      return m;
+    };
+    nominal.gs_max_real = worst(given->full_gs_max_real);
+    nominal.gs_stable = nominal.gs_max_real < 0.0;
+    if (have_lq) {
+      nominal.lq_max_real = worst(given->full_lq_max_real);
+      nominal.lq_stable = nominal.lq_max_real < 0.0;
+    }
+  }
   if (settings.sample_time) {
     table->sampled = DiscretiseGainTable(*table, *settings.sample_time);
-    table->sampled.gs_check = CheckSampledLoop(table->sampled.gs, true, full, speeds, cancel);
+    table->sampled.gs_check = CheckSampledLoop(table->sampled.gs, true, truth, speeds, cancel);
     if (Cancelled(cancel)) return false;
     if (!table->sampled.lq.empty()) {
-      table->sampled.lq_check = CheckSampledLoop(table->sampled.lq, false, full, speeds, cancel);
+      table->sampled.lq_check = CheckSampledLoop(table->sampled.lq, false, truth, speeds, cancel);
       if (Cancelled(cancel)) return false;
     }
   } else {
@@ -337,7 +486,7 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   }
   if (settings.perturb_ki > 0.0 || settings.perturb_kx > 0.0) {
     table->perturbation = CheckBearingBox(*table, rotor, settings.perturb_ki, settings.perturb_kx,
-                                          speeds, cancel, &nominal, settings.threads);
+                                          speeds, cancel, &nominal, settings.threads, modes);
     if (Cancelled(cancel)) return false;
   } else {
     table->perturbation = PerturbationSummary{};
@@ -348,9 +497,22 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
 std::string DeploymentReport(const GainTable& t) {
   std::ostringstream s;
   const int nu = t.inputs();
+  const VerificationModelReport& vm = t.verification_model;
   if (t.iso_gs.checked) {
-    s << "ISO 14839-3 (sensitivity per AMB axis, full model; A < 3, B < 4, C < 5, D):\n"
+    s << "ISO 14839-3 (sensitivity per AMB axis, " << (vm.reduced ? "verification" : "full")
+      << " model; A < 3, B < 4, C < 5, D):\n"
       << MarginLine("GS: ", t.iso_gs, nu) << MarginLine("LQ: ", t.iso_lq, nu);
+  }
+  if (vm.reduced) {
+    std::string at;
+    for (double p : vm.peak_speeds) at += (at.empty() ? "" : ", ") + Fmt("%.6g", p);
+    s << "  verification model: modal, " << vm.modes_per_plane << " modes per plane ("
+      << vm.states << " of the full model's " << vm.full_states
+      << " states; verification.model_modes)\n"
+      << "    measured error against the full model, nominal loops: max Re λ "
+      << Fmt("%.3g", vm.gs_max_real_error) << " s⁻¹ (GS), " << Fmt("%.3g", vm.lq_max_real_error)
+      << " s⁻¹ (LQ) over every dense speed; peak |S| " << Fmt("%.3g", vm.gs_peak_error)
+      << " (GS), " << Fmt("%.3g", vm.lq_peak_error) << " (LQ) at p = " << at << " rad/s\n";
   }
   if (!t.sampled.empty()) {
     const auto line = [&](const char* label, const SampledCheck& c) {
@@ -370,12 +532,28 @@ std::string DeploymentReport(const GainTable& t) {
   if (b.checked) {
     s << "  bearing constants ki ±" << Fmt("%g", 100 * b.ki) << " %, kx ±" << Fmt("%g", 100 * b.kx)
       << " % (nominal + 4 corners):\n";
+    // On a verification model, a corner whose max Re λ lies within ten times the model's
+    // measured nominal error (the larger of both controllers') of zero is not decided here.
+    const double error = std::max(vm.gs_max_real_error, vm.lq_max_real_error);
+    auto undecided = [&](double max_real) {
+      return vm.reduced && std::abs(max_real) <= kUndecidedErrorFactor * error;
+    };
+    bool any_undecided = false;
     for (size_t i = 0; i < b.corners.size(); ++i) {
       const auto& c = b.corners[i];
-      s << "    " << c.Name() << ": GS " << (c.gs_stable ? "" : "UNSTABLE, ") << "peak "
-        << Fmt("%.4g", c.gs_iso.peak) << " zone " << ToString(c.gs_iso.zone) << "; LQ "
-        << (c.lq_stable ? "" : "UNSTABLE, ") << "peak " << Fmt("%.4g", c.lq_iso.peak) << " zone "
+      // The nominal point (first) carries the full model's poles: always decided.
+      const bool gs_open = i > 0 && undecided(c.gs_max_real);
+      const bool lq_open = i > 0 && undecided(c.lq_max_real);
+      any_undecided |= gs_open || lq_open;
+      s << "    " << c.Name() << ": GS " << (c.gs_stable ? "" : "UNSTABLE, ")
+        << (gs_open ? "UNDECIDED, " : "") << "peak " << Fmt("%.4g", c.gs_iso.peak) << " zone "
+        << ToString(c.gs_iso.zone) << "; LQ " << (c.lq_stable ? "" : "UNSTABLE, ")
+        << (lq_open ? "UNDECIDED, " : "") << "peak " << Fmt("%.4g", c.lq_iso.peak) << " zone "
         << ToString(c.lq_iso.zone) << "\n";
+    }
+    if (any_undecided) {
+      s << "    UNDECIDED: max Re λ within " << Fmt("%g", kUndecidedErrorFactor)
+        << "× the verification model's error of 0; check with --verification-modes full\n";
     }
     s << "    worst corner: GS " << b.corners[b.worst_gs].Name() << ", LQ "
       << b.corners[b.worst_lq].Name() << "\n";

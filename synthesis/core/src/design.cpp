@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "gyrosyn/model/reduction.h"
@@ -104,6 +105,11 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
                                 Fmt("%.17g", rotor.spec.max_speed) +
                                 "] rad/s for this rotor, got " + Fmt("%.17g", opts.lq_speed));
   }
+  // The deployment checks' model, resolved before the solve so that a bad value fails early.
+  const int verification_modes =
+      options.deployment_checks
+          ? VerificationModes(settings.deployment.verification_modes, rotor, r)
+          : 0;
   if (cancelled()) return stop();
   out.plant = model::ReduceRotor(rotor, settings.reduction.method, r);
   if (cancelled()) return stop();
@@ -218,7 +224,16 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   NominalLoops nominal;
   FullModelPoles poles;
   if (options.deployment_checks) {
-    nominal = CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads);
+    std::optional<model::LpvPlant> verification;
+    if (verification_modes > 0) {
+      verification = VerificationPlant(rotor, verification_modes);
+      log("verification model: modal, " + std::to_string(verification_modes) +
+          " modes per plane (" + std::to_string(verification->states()) + " of the full model's " +
+          std::to_string(out.full.states()) +
+          " states) for the deployment checks; full-model poles at every speed");
+    }
+    nominal = CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads,
+                                verification ? &*verification : nullptr);
     if (!nominal.checked) return stop();
     poles = nominal.poles();
     vopts.full_poles = &poles;

@@ -144,6 +144,21 @@ void AddDeploymentJson(const GainTable& t, json* gains) {
     (*gains)["sampled"] = sampled;
   }
   if (t.perturbation.checked) (*gains)["perturbation"] = PerturbationToJson(t.perturbation, nu);
+  if (t.iso_gs.checked) {
+    const VerificationModelReport& vm = t.verification_model;
+    json model = {{"kind", vm.reduced ? "modal" : "full"},
+                  {"states", vm.states},
+                  {"full_states", vm.full_states}};
+    if (vm.reduced) {
+      model["modes_per_plane"] = vm.modes_per_plane;
+      model["gs_max_real_error"] = vm.gs_max_real_error;
+      model["lq_max_real_error"] = vm.lq_max_real_error;
+      model["gs_peak_error"] = vm.gs_peak_error;
+      model["lq_peak_error"] = vm.lq_peak_error;
+      model["peak_speeds"] = vm.peak_speeds;
+    }
+    (*gains)["verification_model"] = model;
+  }
 }
 
 void ReadDeploymentJson(const json& j, const std::string& source, GainTable* t) {

@@ -351,6 +351,38 @@ std::vector<Key> BuildKeys() {
                            "Relative spread ±δ of the AMB negative stiffness kx checked (0 … 0.9, "
                            "default 0.2)",
                            [](J job) -> double& { return job->design.deployment.perturb_kx; }));
+  keys.push_back(
+      {{"verification.model_modes", "--verification-modes",
+        "Modes per plane of the model the deployment checks run on: r_v (r ≤ r_v ≤ 2n), full, or "
+        "auto (default: the full model up to 200 states, else max(2r, 12); the full-model poles "
+        "are always checked)"},
+       KeyType::kOrder,
+       [](const json& v, const std::string& w, JobSpec* job) {
+         int& modes = job->design.deployment.verification_modes;
+         if (v.is_string()) {
+           const std::string s = v.get<std::string>();
+           if (s == "auto") {
+             modes = synthesis::kVerificationModesAuto;
+           } else if (s == "full") {
+             modes = synthesis::kVerificationModesFull;
+           } else {
+             Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got '" + s + "'");
+           }
+           return;
+         }
+         if (!(v.is_number_integer() || v.is_number_unsigned())) {
+           Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got " + TypeName(v));
+         }
+         const int r = GetInteger(v, w);
+         if (r < 1) Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got " + std::to_string(r));
+         modes = r;
+       },
+       [](const JobSpec& job) {
+         const int modes = job.design.deployment.verification_modes;
+         if (modes == synthesis::kVerificationModesAuto) return json("auto");
+         if (modes == synthesis::kVerificationModesFull) return json("full");
+         return json(modes);
+       }});
   keys.push_back(NumberKey("simulation.acceleration", "--accel",
                            "Run-up acceleration α, rad/s² (> 0, default 26.1)",
                            [](J job) -> double& { return job->simulation.acceleration; }));
@@ -490,7 +522,7 @@ json OverrideValue(const Key& key, const std::string& text, const std::string& w
       return json(v);
     }
     case KeyType::kOrder:
-      if (text == "auto") return json(text);
+      if (text == "auto" || text == "full") return json(text);
       return OverrideValue(Key{key.info, KeyType::kInteger, nullptr, nullptr}, text, where);
     case KeyType::kBoolean:
       if (text == "true" || text == "1") return json(true);

@@ -19,11 +19,24 @@
 
 namespace gyrosyn::synthesis {
 
-/// Job keys synthesis.sample_time, verification.perturb_ki, verification.perturb_kx.
+/// verification.model_modes = "auto": the full model up to kAutoFullModelStates plant states,
+/// beyond that a modal truncation with max(2r, 12) modes per plane (at most 2n).
+constexpr int kVerificationModesAuto = -1;
+/// verification.model_modes = "full": every check on the full model, whatever its size.
+constexpr int kVerificationModesFull = 0;
+constexpr int kAutoFullModelStates = 200;
+
+/// Job keys synthesis.sample_time, verification.perturb_ki, verification.perturb_kx,
+/// verification.model_modes.
 struct DeploymentSettings {
   std::optional<double> sample_time;  ///< Ts, s (0 < Ts ≤ 0.1); unset = continuous only
   double perturb_ki = 0.10;           ///< δ_ki in [0, 0.9]; 0 and δ_kx = 0: no box
   double perturb_kx = 0.20;           ///< δ_kx in [0, 0.9]
+  /// Modes per plane of the verification model the deployment checks run on (ISO margins, box,
+  /// sampled loops): kVerificationModesAuto, kVerificationModesFull or r_v ≥ 1 (≤ 2n, checked
+  /// against the rotor by VerificationModes). The full-model poles of verification check 3 are
+  /// always computed on the full model.
+  int verification_modes = kVerificationModesAuto;
   /// Run control, not a job key of its own: the speeds of every check are shared among this
   /// many threads (synthesis.threads); each speed is computed alone and the results are
   /// combined in speed order, so every figure is the same for any count.
@@ -32,6 +45,15 @@ struct DeploymentSettings {
 };
 
 enum class ControllerKind { kGainScheduled, kLq };
+
+/// The modes per plane the deployment checks of a design with `design_modes` per plane run on
+/// for `requested` (DeploymentSettings::verification_modes): 0 = the full model. Throws
+/// std::invalid_argument (key verification.model_modes) when r_v exceeds the rotor's 2n.
+int VerificationModes(int requested, const model::RotorModel& rotor, int design_modes);
+
+/// The plant the deployment checks run on: FullModel(rotor) for modes = 0, else the modal
+/// reduction with `modes` per plane (gyro links reconnected exactly, as for the design plant).
+model::LpvPlant VerificationPlant(const model::RotorModel& rotor, int modes);
 
 /// ISO margin of the continuous loop of `kind` on `full` at `speeds`. Stops early (checked =
 /// false) when `cancel` is raised.
@@ -79,27 +101,38 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 /// Both controllers on the full model of `rotor` with the bearing constants at the nominal
 /// point and the four corners (±ki, ±kx) of the box, at `speeds`. `nominal` (may be null): the
 /// nominal point already computed on the same speeds.
+/// `verification_modes` (0 = full): each corner's model is VerificationPlant of the perturbed rotor.
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel = nullptr,
-                                    const PerturbationCorner* nominal = nullptr, int threads = 1);
+                                    const PerturbationCorner* nominal = nullptr, int threads = 1,
+                                    int verification_modes = 0);
 
 /// The nominal continuous loops of both controllers (LQ only if the table has one) on `full` at
 /// the dense verification speeds, one eigendecomposition per loop: the ISO margins of
 /// RunDeploymentChecks and, through poles(), the full-model poles of verification check 3.
 /// checked = false when cancelled.
+///
+/// With a verification model (`verification` not null): gs/lq (ISO margins) come from it; the
+/// full model's closed-loop eigenvalues are still computed at every dense speed (eigenvalues
+/// only, into full_gs/lq_max_real: poles() returns those), and its sensitivity peaks at
+/// model.peak_speeds, which gives the verification model's measured error in `model`.
 struct NominalLoops {
   bool checked = false;
   std::vector<double> speeds;
   ContinuousCheck gs, lq;
+  VerificationModelReport model;
+  std::vector<double> full_gs_max_real, full_lq_max_real;  ///< per speed (reduced model only)
   FullModelPoles poles() const;
 };
 NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
-                               const std::atomic<bool>* cancel = nullptr, int threads = 1);
+                               const std::atomic<bool>* cancel = nullptr, int threads = 1,
+                               const model::LpvPlant* verification = nullptr);
 
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
-/// perturbation), on the dense verification speeds. `nominal`, when given and checked on the
-/// same speeds, replaces the nominal loops' own check. Returns false when cancelled.
+/// perturbation, verification_model), on the dense verification speeds and on the verification
+/// model of settings.verification_modes. `nominal`, when given and checked on the same speeds
+/// and model, replaces the nominal loops' own check. Returns false when cancelled.
 bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorModel& rotor,
                          const model::LpvPlant& full, GainTable* table,
                          const std::atomic<bool>* cancel = nullptr,

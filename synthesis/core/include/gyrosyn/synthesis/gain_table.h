@@ -85,6 +85,23 @@ struct SampledDesign {
   bool empty() const { return gs.empty(); }
 };
 
+/// The model the deployment checks ran on (docs/synthesis.md#verification-model). Fine meshes
+/// are checked on a modal truncation of the full model (verification.model_modes); its error is
+/// then measured against the full model on the nominal loops and reported here.
+struct VerificationModelReport {
+  bool reduced = false;     ///< false: every check ran on the full model itself
+  int modes_per_plane = 0;  ///< of the verification model (0 when not reduced)
+  int states = 0;           ///< plant states of the model the checks ran on
+  int full_states = 0;      ///< plant states of the full model
+  /// max over the dense speeds of |max Re λ(verification model) − max Re λ(full model)|, s⁻¹,
+  /// of the nominal GS and LQ loops (both are computed at every dense speed).
+  double gs_max_real_error = 0.0, lq_max_real_error = 0.0;
+  /// max over `peak_speeds` of |peak |S|(verification model) − peak |S|(full model)|.
+  double gs_peak_error = 0.0, lq_peak_error = 0.0;
+  /// rad/s: 0, p_max and the speeds of the worst nominal peaks on the verification model.
+  std::vector<double> peak_speeds;
+};
+
 struct GainTable {
   std::vector<double> speeds;      ///< p_k, rad/s, strictly ascending
   std::vector<Eigen::MatrixXd> K;  ///< K(p_k), (nu×n)
@@ -106,6 +123,7 @@ struct GainTable {
   IsoMargin iso_gs, iso_lq;
   SampledDesign sampled;             ///< empty unless a sample time was given
   PerturbationSummary perturbation;  ///< bearing-constant box (checked = false: not run)
+  VerificationModelReport verification_model;  ///< what the deployment checks ran on
 
   int states() const { return plant.states(); }
   int inputs() const { return plant.inputs(); }

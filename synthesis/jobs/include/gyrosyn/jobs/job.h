@@ -6,7 +6,7 @@
 //   [reduction]  method, modes_per_plane (an integer or "auto"), cutoff, stability_margin
 //   [weights]    displacement_ref, velocity_ref, current_ref, sensor_noise
 //   [synthesis]  grid_points, rate, lyapunov, gamma_mode, solver, lq_speed, certify, sample_time
-//   [verification] perturb_ki, perturb_kx (bearing-constant box)
+//   [verification] perturb_ki, perturb_kx (bearing-constant box), model_modes (verification model)
 //   [simulation] acceleration, controller, current_limit
 //   [tuning]     algorithm, max_evals, objective, stability_margin, current_limit,
 //                max_sensitivity, response_points, and per-weight bounds: displacement_ref = [lo,
