@@ -8,6 +8,7 @@
 #
 # Tables (each also runnable on its own, see the README):
 #   peers.md       whole processes against CSDP, SDPA, DSDP, CVXOPT on OpenBLAS    peers.py
+#   industrial.md  40-state compressor synthesis against the default design          industrial.py
 #   sdplib.md      SDP solvers on SDPLIB (ipopt, newton vs CSDP, SDPA, DSDP)      run_sdplib.sh
 #   sparse_newton.md  newton's CHOLMOD path vs dense and CSDP on sparse chain SDPs sparse_newton_bench
 #   synthesis.md   solvers on the gain-scheduling LMIs, r = 2…6, grids 11/21/41   synthesis_bench
@@ -86,6 +87,8 @@ if [ $quick = 1 ]; then
 else
   python3 "$here/benchmarks/peers.py" --build "$build" --repeat 2 --warmup 0 --timeout 60 \
     --out "$results/peers.md"
+  python3 "$here/benchmarks/industrial.py" --build "$build" --repeat 2 \
+    --out "$results/industrial.md"
   "$here/benchmarks/run_sdplib.sh" "$build" --out "$results/sdplib.md"
   "$build/benchmarks/synthesis_bench" --orders 2,3,4,5,6 --grids 11,21,41 --time-limit 600 \
     --out "$results/synthesis.md"

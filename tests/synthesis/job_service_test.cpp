@@ -181,6 +181,11 @@ TEST(JobServiceTest, BadJobsAreRefusedWithTheCliMessages) {
   // Checks that need the rotor happen at submission, not later in a worker.
   EXPECT_THAT(SubmitError(service, json{{"reduction", {{"modes_per_plane", 99}}}}.dump()),
               HasSubstr("key 'reduction.modes_per_plane'"));
+  EXPECT_THAT(SubmitError(service, json{{"verification", {{"model_modes", 7}}}}.dump()),
+              HasSubstr("key 'verification.model_modes': must be an integer in [r, 2n] = [3, 6]"));
+  EXPECT_THAT(SubmitError(service, json{{"verification", {{"model_modes", "most"}}}}.dump()),
+              HasSubstr("key 'verification.model_modes': must be an integer ≥ 1, \"auto\" or "
+                        "\"full\", got 'most'"));
   EXPECT_TRUE(service.List().empty()) << "a refused job left a record";
   for (const auto& item : fs::directory_iterator(dir.path())) {
     EXPECT_FALSE(item.is_directory()) << "a refused job left " << item.path();

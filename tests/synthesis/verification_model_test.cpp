@@ -281,9 +281,20 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   const auto bad = RunGyrosyn("vmodel_cli", "synth --grid 5 --verification-modes 9 --out '" +
                                                 out.path() + "/bad'");
   EXPECT_EQ(bad.code, 2) << bad.output;
-  EXPECT_THAT(bad.output, HasSubstr("verification.model_modes: must be an integer in [r, 2n] = "
-                                    "[3, 6]"));
+  EXPECT_THAT(bad.output, HasSubstr("command line: --verification-modes: must be an integer in "
+                                    "[r, 2n] = [3, 6]"));
   EXPECT_FALSE(fs::exists(fs::path(out.path()) / "bad" / "gains.json"));
+  // In a job file: FILE:LINE, before anything is solved; below the design's r as well.
+  const fs::path job = fs::path(out.path()) / "job.toml";
+  std::ofstream(job.string()) << "[reduction]\nmodes_per_plane = 4\n\n[verification]\n"
+                                 "model_modes = 3\n";
+  const auto low = RunGyrosyn("vmodel_cli", "synth --job '" + job.string() + "' --out '" +
+                                                out.path() + "/low'");
+  EXPECT_EQ(low.code, 2) << low.output;
+  EXPECT_THAT(low.output, HasSubstr(job.string() + ":5: key 'verification.model_modes': must be "
+                                    "an integer in [r, 2n] = [4, 6]"));
+  EXPECT_THAT(low.output, HasSubstr("got 3"));
+  EXPECT_FALSE(fs::exists(fs::path(out.path()) / "low" / "gains.json"));
   const auto word = RunGyrosyn("vmodel_cli", "verify --gains '" + (Dir() / "gains.json").string() +
                                                  "' --verification-modes some");
   EXPECT_EQ(word.code, 2) << word.output;

@@ -799,6 +799,18 @@ void CheckJobForRotor(const JobSpec& job, const model::RotorModel& rotor,
     CheckModesPerPlane(job.design.reduction.modes_per_plane, rotor.dofs_per_plane,
                        job.Origin("reduction.modes_per_plane") + suffix);
   }
+  const int modes = job.design.deployment.verification_modes;
+  if (modes >= 1) {
+    const int low = job.design.reduction.automatic_order ? 1 : job.design.reduction.modes_per_plane;
+    if (modes < low || modes > rotor.dofs_per_plane) {
+      Fail(job.Origin("verification.model_modes") + suffix,
+           "must be an integer in [r, 2n] = [" + std::to_string(low) + ", " +
+               std::to_string(rotor.dofs_per_plane) +
+               "] for this design and rotor (at least the design's modes per plane), \"auto\" "
+               "or \"full\", got " +
+               std::to_string(modes));
+    }
+  }
   const double pmax = rotor.spec.max_speed;
   const double lq = job.design.synthesis.lq_speed;
   // The default (1042 rad/s, the paper's) becomes p_max on a slower rotor; a given value must fit.

@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""Synthesis at industrial size: the 40-node compressor at r = 10 against the default design.
+
+    benchmarks/industrial.py [--build DIR] [--repeat N] [--timeout S] [--out FILE]
+
+Whole `gyrosyn synth --solver fast` processes, one thread, interleaved rounds (A B C D A B C D
+…, no warm-up round): the default design (MBC500 stand-in, r = 3, 21 points) is the yardstick;
+the compressor (model/rotors/amb_compressor.toml, 320 full-model states) at r = 10 (40 states,
+21 points, m = 1970) runs with its deployment checks on the verification model that `auto`
+picks (docs/synthesis.md#verification-model), on the full model (`--verification-modes full`),
+and with `--threads 2`. The figure is the median CPU time (user + sys, wait4) with min–max;
+"× default" is the row's median CPU over the default's (the target is ≤ 40×). The table also
+gives γ, peak RSS, and the verification model with its measured error from gains.json.
+OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = 1 for every process. Writes
+benchmarks/results/industrial.md (or --out) atomically and prints it. About 5 minutes per round.
+"""
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+import shutil
+import subprocess
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import peers  # noqa: E402  (run, blas_of: the same process timing as the peer table)
+
+
+def main():
+    args = sys.argv[1:]
+    build = os.path.join(ROOT, "build")
+    repeat, timeout = 2, 600.0
+    out_path = os.path.join(ROOT, "benchmarks", "results", "industrial.md")
+    k = 0
+    while k < len(args):
+        a = args[k]
+        if a in ("-h", "--help"):
+            print(__doc__.strip())
+            return 0
+        if a in ("--build", "--repeat", "--timeout", "--out") and k + 1 >= len(args):
+            print(f"industrial.py: {a} needs a value (see --help)", file=sys.stderr)
+            return 2
+        if a == "--build":
+            build = os.path.abspath(args[k + 1])
+        elif a == "--repeat":
+            repeat = max(1, int(args[k + 1]))
+        elif a == "--timeout":
+            timeout = float(args[k + 1])
+        elif a == "--out":
+            out_path = args[k + 1]
+        else:
+            print(f"industrial.py: unknown argument '{a}' (see --help)", file=sys.stderr)
+            return 2
+        k += 2
+    gyrosyn = os.path.join(build, "gyrosyn")
+    if not os.access(gyrosyn, os.X_OK):
+        print(f"industrial.py: {gyrosyn}: not built (cmake --build {build})", file=sys.stderr)
+        return 2
+    rotor = os.path.join(ROOT, "model", "rotors", "amb_compressor.toml")
+    work = tempfile.mkdtemp(prefix="gyrosyn-industrial-")
+    try:
+        big = ["--rotor", rotor, "--modes-per-plane", "10"]
+        cases = [
+            ("default design (r = 3), the yardstick", []),
+            ("compressor r = 10, verification model auto", big),
+            ("compressor r = 10, --verification-modes full", big + ["--verification-modes", "full"]),
+            ("compressor r = 10, auto, --threads 2", big + ["--threads", "2"]),
+        ]
+        samples = {label: [] for label, _ in cases}
+        last = {}
+        for rnd in range(repeat):
+            for i, (label, extra) in enumerate(cases):
+                print(f"industrial.py: round {rnd + 1}/{repeat}: {label}", file=sys.stderr,
+                      flush=True)
+                out_dir = os.path.join(work, f"case{i}")
+                cpu, wall, peak, code, _ = peers.run(
+                    [gyrosyn, "synth", "--solver", "fast", "--out", out_dir] + extra, timeout,
+                    work)
+                samples[label].append((cpu, wall, peak))
+                gains = {}
+                try:
+                    with open(os.path.join(out_dir, "gains.json")) as f:
+                        gains = json.load(f)
+                except (OSError, ValueError):
+                    pass
+                last[label] = (code, gains)
+        ref = statistics.median(s[0] for s in samples[cases[0][0]])
+        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True).stdout.strip() or "unknown"
+        lines = ["# Synthesis at industrial size\n",
+                 f"`benchmarks/industrial.py --repeat {repeat}`, "
+                 f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}, "
+                 f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start. "
+                 f"Whole `gyrosyn synth --solver fast` processes, median of {repeat} interleaved "
+                 "runs (min–max), cpu = user + sys s; × default = the row's median cpu over the "
+                 "default design's (target ≤ 40×). gyrosyn's BLAS: "
+                 f"{peers.blas_of(gyrosyn)}, one thread.\n",
+                 "| case | exit | γ | cpu s [min–max] | wall s | peak MiB | × default | "
+                 "deployment checks on | measured error (max Re λ GS / LQ, s⁻¹; peak \\|S\\| GS / LQ) |",
+                 "|---|---|---|---|---|---|---|---|---|"]
+        for label, _ in cases:
+            s = samples[label]
+            cpu = [x[0] for x in s]
+            med = statistics.median(cpu)
+            code, gains = last[label]
+            vm = gains.get("verification_model", {})
+            if vm.get("kind") == "modal":
+                on = f"modal, r_v = {vm.get('modes_per_plane')} ({vm.get('states')} of " \
+                     f"{vm.get('full_states')} states)"
+                err = f"{vm.get('gs_max_real_error', float('nan')):.2g} / " \
+                      f"{vm.get('lq_max_real_error', float('nan')):.2g}; " \
+                      f"{vm.get('gs_peak_error', float('nan')):.2g} / " \
+                      f"{vm.get('lq_peak_error', float('nan')):.2g}"
+            else:
+                on = f"full model ({vm.get('states', '?')} states)" if vm else "—"
+                err = "—"
+            gamma = gains.get("gamma", float("nan"))
+            timed_out = code == -9
+            lines.append(
+                f"| {label} | {'timeout' if timed_out else code} | {gamma:.10g} | "
+                f"{med:.2f} [{min(cpu):.2f}–{max(cpu):.2f}] | "
+                f"{statistics.median(x[1] for x in s):.2f} | "
+                f"{max(x[2] for x in s):.0f} | {med / ref:.1f} | {on} | {err} |")
+        text = "\n".join(lines) + "\n"
+        os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
+        tmp = out_path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, out_path)
+        print(text)
+        return 0
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
