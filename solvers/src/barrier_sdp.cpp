@@ -3,6 +3,7 @@
 #include <cassert>
 #include <cmath>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "gyrosyn/solvers/barrier.h"
@@ -71,6 +72,28 @@ struct BlockData {
   std::vector<Eigen::SparseMatrix<double>> cover_u;   // (dim × |R|)
   std::vector<Eigen::SparseMatrix<double>> sparse_f;  // full F_k when not using the cover
 
+  // Pair route (chosen per block when it costs less, see ChoosePairRoute): with every F_k
+  // written through its cover, F_k = Σ_{p∈k} (e_{r_p} u_pᵀ + u_p e_{r_p}ᵀ),
+  //   tr(F_i S F_k S) = 2 Σ_{p∈i, q∈k} [S(r_p, r_q)·W(p, q) + SU(r_q, p)·SU(r_p, q)],
+  // SU = S U and W = Uᵀ S U over all C cover columns U of the block: two GEMMs per assembly,
+  // then O(|cover_i|·|cover_k|) per Hessian entry instead of a product S F_k S per variable
+  // and a gather of nnz(F_i) per entry.
+  bool pair_route = false;
+  Eigen::MatrixXd U;           // (dim × C) the cover columns of every variable, in order
+  std::vector<int> col_row;    // r_p of each cover column
+  std::vector<int> var_cols;   // columns [var_cols[k], var_cols[k+1]) belong to local var k
+  mutable Eigen::MatrixXd SU, SUt, W;  // workspace of the last assembly
+
+  // Dot route of the gathers (dense blocks off the pair route): for a variable i whose cover
+  // columns are mostly full, tr(F_i G) = 2 Σ_{p∈i} u_pᵀ G(·, r_p) with G symmetric, one
+  // contiguous dot product of length dim per cover column instead of nnz(F_i) indirect loads.
+  // dot_first[i] < 0: gather; else columns [dot_first[i], dot_first[i+1]) of dot_u (only
+  // valid for dot variables; dot_first[nv] closes the last).
+  std::vector<int> dot_first, dot_end;
+  std::vector<int> dot_row;  // r_p per dot column
+  Eigen::MatrixXd dot_u;     // (dim × dot columns)
+  bool any_dot = false;
+
   // Diagonal blocks: per row a, the (global var, value) pairs, vars ascending.
   std::vector<std::vector<std::pair<int, double>>> rows;
 
@@ -130,6 +153,89 @@ void BuildCover(int dim, const std::vector<int>& rr, const std::vector<int>& cc,
   }
   u->resize(dim, static_cast<int>(rows->size()));
   u->setFromTriplets(trip.begin(), trip.end());
+}
+
+// Sets b.pair_route (and U, col_row, var_cols) when the pair formula is cheaper for this dense
+// block than the per-variable products and gathers. Costs in multiply-adds, the GEMMs counted
+// at half (they run at about twice the rate of the indirect gathers here).
+void ChoosePairRoute(BlockData* b) {
+  const int n = b->dim;
+  const int nv = static_cast<int>(b->vars.size());
+  double columns = 0.0, old_cost = 0.0, gathered = 0.0;
+  std::vector<double> nnz(static_cast<size_t>(nv));
+  for (int k = 0; k < nv; ++k) {
+    const double c = static_cast<double>(b->cover_rows[k].size());
+    columns += c;
+    nnz[k] = b->start[k + 1] - b->start[k];
+    // G_k = S F_k S: the cover's two products and the symmetrisation, or two dense products.
+    old_cost += b->use_cover[k] ? (2.0 * c + 1.0) * n * n : 2.0 * n * n * n;
+    gathered += nnz[k];
+    old_cost += gathered;  // the entries i ≤ k gather nnz(F_i) each
+  }
+  double pairs = 0.0, prefix = 0.0;
+  for (int k = 0; k < nv; ++k) {
+    const double c = static_cast<double>(b->cover_rows[k].size());
+    prefix += c;
+    pairs += c * prefix;
+  }
+  const double new_cost = 0.5 * (2.0 * n * n * columns + n * columns * columns) + 2.0 * pairs;
+  // W is C × C: at most 3000 columns (72 MB) per block. Blocks below 20 rows keep the
+  // per-variable route: their products cost next to nothing either way.
+  // A fifth of margin: the estimate is rough, and near a tie the GEMMs lose (theta1: 0.96).
+  if (!(new_cost < 0.8 * old_cost) || columns > 3000.0 || n < 20) return;
+  b->pair_route = true;
+  const int C = static_cast<int>(columns);
+  b->U.setZero(n, C);
+  b->col_row.clear();
+  b->var_cols.assign(1, 0);
+  int col = 0;
+  for (int k = 0; k < nv; ++k) {
+    const Eigen::SparseMatrix<double>& u = b->cover_u[k];
+    for (int c = 0; c < u.outerSize(); ++c, ++col) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(u, c); it; ++it) {
+        b->U(it.row(), col) = it.value();
+      }
+      b->col_row.push_back(b->cover_rows[k][c]);
+    }
+    b->var_cols.push_back(col);
+  }
+}
+
+// The dot route per variable (see BlockData::dot_first), in blocks of at least 20 rows: taken
+// when the variable's cover columns hold at least two thirds of a dense column's entries on
+// average, i.e. the dot products read at most 1.5× the entries the gather would.
+void ChooseDotRoute(BlockData* b) {
+  const int n = b->dim;
+  const int nv = static_cast<int>(b->vars.size());
+  b->dot_first.assign(static_cast<size_t>(nv), -1);
+  b->dot_end.assign(static_cast<size_t>(nv), -1);
+  b->dot_row.clear();
+  b->any_dot = false;
+  if (n < 20) return;  // small blocks: the gathers cost next to nothing
+  std::vector<int> chosen;
+  int columns = 0;
+  for (int k = 0; k < nv; ++k) {
+    const double nnz = b->start[k + 1] - b->start[k];
+    const double c = static_cast<double>(b->cover_rows[k].size());
+    if (c > 0 && c * n <= 1.5 * nnz) {
+      chosen.push_back(k);
+      b->dot_first[k] = columns;
+      columns += static_cast<int>(c);
+      b->dot_end[k] = columns;
+    }
+  }
+  b->any_dot = !chosen.empty();
+  if (!b->any_dot) return;
+  b->dot_u.setZero(n, columns);
+  for (int k : chosen) {
+    const Eigen::SparseMatrix<double>& u = b->cover_u[k];
+    for (int c = 0; c < u.outerSize(); ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(u, c); it; ++it) {
+        b->dot_u(it.row(), b->dot_first[k] + c) = it.value();
+      }
+      b->dot_row.push_back(b->cover_rows[k][c]);
+    }
+  }
 }
 
 // Where the Hessian contributions of a block go: a dense lower triangle ...
@@ -273,8 +379,14 @@ struct SdpLmiBarrier::Impl {
   // diag(*s[j]) (diagonal blocks). Threads: the rows of H are dealt out (row r to slice
   // r mod T); each slice adds all blocks' contributions to its rows, in block order.
   template <class Sink>
+  // `fast_routes`: the pair and dot routes may be taken (the primal-dual Schur complement).
+  // The barrier's own Hessian keeps the gathers, whose contraction is the one Adjoint() uses:
+  // the barrier method's dual certificate Z = (S − S L(d) S)/t is dual feasible to the extent
+  // that H d and A*(S L(d) S) agree, and late on the path d is large enough for a different
+  // rounding of H to show there (SDPLIB control2: ‖A*(Z) − c‖ 0.25 instead of 1e-9).
   void Assemble(const std::vector<const Eigen::MatrixXd*>& S,
-                const std::vector<const Eigen::VectorXd*>& s, Sink* sink, int threads) const;
+                const std::vector<const Eigen::VectorXd*>& s, Sink* sink, int threads,
+                bool fast_routes) const;
   // The scalings of ScaledHessian(): pointers to G_j (dense) and diag(G_j) (diagonal blocks).
   bool Scalings(const std::vector<Eigen::MatrixXd>& G, std::vector<const Eigen::MatrixXd*>* S,
                 std::vector<const Eigen::VectorXd*>* s);
@@ -337,6 +449,10 @@ SdpLmiBarrier::SdpLmiBarrier(const SdpProblem& problem) : impl_(std::make_unique
         b.use_cover[k] = 4 * static_cast<int>(b.cover_rows[k].size()) <= n;
         if (!b.use_cover[k]) b.sparse_f[k] = in.F[k];
       }
+    }
+    if (!b.diagonal && !b.vars.empty()) {
+      ChoosePairRoute(&b);
+      if (!b.pair_route) ChooseDotRoute(&b);
     }
   }
 }
@@ -405,7 +521,7 @@ bool SdpLmiBarrier::ScaledHessian(const std::vector<Eigen::MatrixXd>& G, Eigen::
   M->resize(m, m);
   DenseSink sink{M->data(), M->rows()};
   sink.Clear(m);
-  impl_->Assemble(S, s, &sink, threads_);
+  impl_->Assemble(S, s, &sink, threads_, /*fast_routes=*/true);
   M->triangularView<Eigen::StrictlyUpper>() = M->transpose();
   return true;
 }
@@ -420,7 +536,7 @@ bool SdpLmiBarrier::ScaledHessianSparse(const std::vector<Eigen::MatrixXd>& G,
          M->nonZeros() == impl_->pattern.nonZeros());
   SparseSink sink{M->valuePtr(), M->nonZeros()};
   sink.Clear(num_vars());
-  impl_->Assemble(S, s, &sink, threads_);
+  impl_->Assemble(S, s, &sink, threads_, /*fast_routes=*/true);
   return true;
 }
 
@@ -546,7 +662,7 @@ bool SdpLmiBarrier::Impl::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, d
         S[j] = &blocks[j].S;
       }
     }
-    Assemble(S, sd, sink, threads);
+    Assemble(S, sd, sink, threads, /*fast_routes=*/false);
   }
   *value = phi;
   return std::isfinite(phi);
@@ -555,8 +671,16 @@ bool SdpLmiBarrier::Impl::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, d
 template <class Sink>
 void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj,
                                    const std::vector<const Eigen::VectorXd*>& sj, Sink* sink,
-                                   int threads) const {
+                                   int threads, bool fast_routes) const {
   const int slices = std::max(1, threads);
+  // The pair route's GEMMs, before the slices (the same bits for any thread count).
+  for (size_t j = 0; j < blocks.size(); ++j) {
+    const BlockData& b = blocks[j];
+    if (b.diagonal || !b.pair_route || !fast_routes) continue;
+    b.SU.noalias() = *Sj[j] * b.U;
+    b.SUt = b.SU.transpose();
+    b.W.noalias() = b.U.transpose() * b.SU;
+  }
   internal::RunTasks(slices, slices, [&](int slice) {
     const auto mine = [slice, slices](int row) { return row % slices == slice; };
     AssemblyWork w;
@@ -579,6 +703,31 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
         continue;
       }
       const Eigen::MatrixXd& S = *Sj[j];
+      if (b.pair_route && fast_routes) {
+        const int* __restrict cols = b.var_cols.data();
+        const int* __restrict crow = b.col_row.data();
+        const Eigen::Index C = b.W.rows();
+        for (int k = 0; k < nv; ++k) {
+          if (!mine(b.vars[k])) continue;
+          for (int i = 0; i <= k; ++i) {
+            double acc = 0.0;
+            for (int q = cols[k]; q < cols[k + 1]; ++q) {
+              const int rq = crow[q];
+              const double* __restrict w_q = b.W.data() + q * C;       // W(·, q)
+              const double* __restrict su_q = b.SU.data() + q * n;     // SU(·, q)
+              const double* __restrict sut_rq = b.SUt.data() + rq * C; // SU(r_q, ·)
+              const double* __restrict s_rq = S.data() + rq * n;       // S(·, r_q)
+              for (int p = cols[i]; p < cols[i + 1]; ++p) {
+                const int rp = crow[p];
+                acc += s_rq[rp] * w_q[p] + sut_rq[p] * su_q[rp];
+              }
+            }
+            sink->Add(b, k, i, 2.0 * acc);
+          }
+        }
+        continue;
+      }
+      const bool dot = fast_routes && b.any_dot;
       w.G.resize(n, n);
       const double* g = w.G.data();
       for (int k = 0; k < nv; ++k) {
@@ -591,9 +740,20 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
           for (int c = 0; c < r; ++c) w.P.col(c) = S.col(rows[c]);
           w.Q.noalias() = S * b.cover_u[k];
           w.G.noalias() = w.P * w.Q.transpose();
-          // Only the lower triangle of G is read below: G_lower += (P Qᵀ)ᵀ_lower.
-          for (int c = 0; c < n; ++c) {
-            for (int a = c; a < n; ++a) w.G(a, c) += w.G(c, a);
+          if (dot) {
+            // The dot route reads whole columns: G = P Qᵀ + (P Qᵀ)ᵀ, both triangles.
+            for (int c = 0; c < n; ++c) {
+              for (int a = c; a < n; ++a) {
+                const double v = w.G(a, c) + w.G(c, a);
+                w.G(a, c) = v;
+                w.G(c, a) = v;
+              }
+            }
+          } else {
+            // Only the lower triangle of G is read below: G_lower += (P Qᵀ)ᵀ_lower.
+            for (int c = 0; c < n; ++c) {
+              for (int a = c; a < n; ++a) w.G(a, c) += w.G(c, a);
+            }
           }
         } else {
           w.M.noalias() = b.sparse_f[k] * S;  // F_k S
@@ -604,6 +764,15 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
         const int* __restrict idx = b.idx.data();
         const double* __restrict weight = b.weight.data();
         for (int i = 0; i <= k; ++i) {
+          if (dot && b.dot_first[i] >= 0) {
+            double acc = 0.0;
+            for (int p = b.dot_first[i]; p < b.dot_end[i]; ++p) {
+              acc += Eigen::Map<const Eigen::VectorXd>(b.dot_u.data() + p * n, n)
+                         .dot(Eigen::Map<const Eigen::VectorXd>(g + b.dot_row[p] * n, n));
+            }
+            sink->Add(b, k, i, 2.0 * acc);
+            continue;
+          }
           double acc0 = 0.0, acc1 = 0.0;
           int t = start[i];
           const int end = start[i + 1];
@@ -620,6 +789,28 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
 }
 
 const Eigen::MatrixXd& SdpLmiBarrier::inverse(int j) const { return impl_->blocks[j].S; }
+
+std::string SdpLmiBarrier::DescribeAssembly() const {
+  std::string out;
+  for (const BlockData& b : impl_->blocks) {
+    if (!out.empty()) out += "; ";
+    out += std::to_string(b.dim) + ": ";
+    if (b.diagonal) {
+      out += "diagonal";
+    } else if (b.pair_route) {
+      out += "pair (" + std::to_string(b.U.cols()) + " cover columns)";
+    } else {
+      int dot = 0;
+      for (int first : b.dot_first) dot += first >= 0 ? 1 : 0;
+      out += "products";
+      if (dot > 0) {
+        out += ", dot for " + std::to_string(dot) + " of " + std::to_string(b.vars.size()) +
+               " variables";
+      }
+    }
+  }
+  return out;
+}
 
 void SdpLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W, Eigen::VectorXd* out) const {
   out->setZero(num_vars());

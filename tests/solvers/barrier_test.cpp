@@ -93,6 +93,66 @@ TEST(SdpLmiBarrier, MatchesDenseReference) {
   }
 }
 
+// A 24×24 block whose F_i are of the three kinds the assembly routes are chosen by: many
+// sparse symmetric pairs e_a e_bᵀ + e_b e_aᵀ (a block of them takes the pair route), full rows
+// and columns (the dot route), and a few dense F_i (the per-variable products and gathers).
+SdpProblem RoutesProblem(unsigned seed, bool with_dense) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_int_distribution<int> row(0, 23);
+  const int m = 60;
+  SdpBuilder b(m);
+  const int big = b.AddBlock(24);
+  for (int i = 0; i < m; ++i) {
+    b.SetObjective(i, normal(rng));
+    if (with_dense && i % 20 == 0) {
+      for (int r = 0; r < 24; ++r) {
+        for (int c = r; c < 24; ++c) b.Add(big, i, r, c, 0.1 * normal(rng));
+      }
+    } else if (i % 3 == 0) {
+      const int a = row(rng);
+      for (int c = 0; c < 24; ++c) b.Add(big, i, a, c, 0.1 * normal(rng));
+    } else {
+      const int a = row(rng), c = row(rng);
+      b.Add(big, i, std::min(a, c), std::max(a, c), normal(rng));
+      b.Add(big, i, c % 24, c % 24, 0.5 * normal(rng));
+    }
+  }
+  for (int r = 0; r < 24; ++r) b.Add(big, -1, r, r, -5.0);
+  return b.Build("routes");
+}
+
+TEST(SdpLmiBarrier, EveryAssemblyRouteMatchesTheDenseReference) {
+  for (bool with_dense : {false, true}) {
+    for (unsigned seed : {5u, 6u}) {
+      const SdpProblem p = RoutesProblem(seed, with_dense);
+      SdpLmiBarrier barrier(p);
+      // Without dense F_i the covers are small: the pair route; with them, products and dots.
+      const std::string routes = barrier.DescribeAssembly();
+      if (with_dense) {
+        EXPECT_NE(routes.find("24: products, dot for"), std::string::npos) << routes;
+      } else {
+        EXPECT_NE(routes.find("24: pair ("), std::string::npos) << routes;
+      }
+      const Eigen::VectorXd x = 0.02 * Eigen::VectorXd::LinSpaced(p.num_vars(), -1.0, 1.0);
+      double value = 0.0, ref_value = 0.0;
+      Eigen::VectorXd g, ref_g;
+      Eigen::MatrixXd H, ref_H;
+      ASSERT_TRUE(barrier.Evaluate(x, &value, &g, &H));
+      DenseReference(p, x, &ref_value, &ref_g, &ref_H);
+      const Eigen::MatrixXd lower = H.triangularView<Eigen::Lower>();
+      const Eigen::MatrixXd ref_lower = ref_H.triangularView<Eigen::Lower>();
+      EXPECT_LT((lower - ref_lower).norm(), 1e-10 * (1.0 + ref_H.norm()))
+          << "seed " << seed << (with_dense ? " with dense F_i" : "");
+      // The scaled Hessian (the primal-dual method's Schur complement) takes the same routes.
+      std::vector<Eigen::MatrixXd> G = {barrier.inverse(0)};
+      Eigen::MatrixXd M;
+      ASSERT_TRUE(barrier.ScaledHessian(G, &M));
+      EXPECT_LT((M - ref_H).norm(), 1e-10 * (1.0 + ref_H.norm()));
+    }
+  }
+}
+
 TEST(SdpLmiBarrier, RejectsPointsOutsideTheCone) {
   const SdpProblem p = RandomProblem(4);
   SdpLmiBarrier barrier(p);

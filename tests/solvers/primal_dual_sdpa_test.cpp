@@ -96,12 +96,14 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
   }
 }
 
-// Near the optimum of control4 the Cholesky factorisation of the Newton matrix breaks down and
+// Near the optimum of control6 the Cholesky factorisation of the Newton matrix breaks down and
 // the steps collapse (1e-4 … 1e-11). The blocked-step rule gives up 3 iterations into that
 // collapse instead of waiting for the 8-iteration merit test, and hands the fallback the same
-// best iterate.
+// best iterate. (Which control problems collapse this way follows the rounding of the Schur
+// complement: with the dot route of its assembly control4 no longer does, control6 and control7
+// do, 5 iterations before the merit test.)
 TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBestIterate) {
-  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control4.dat-s");
+  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control6.dat-s");
   SdpLmiBarrier barrier(p);
   PrimalDualSettings blocked_rule;
   blocked_rule.shifted_retry_step = 0.0;  // the collapse itself, not its repair
@@ -116,7 +118,7 @@ TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBest
   ASSERT_EQ(slow.x.size(), p.num_vars());
   const double fast_objective = p.c.dot(fast.x), slow_objective = p.c.dot(slow.x);
   EXPECT_LE(std::abs(fast_objective - slow_objective), 1e-8 * std::abs(slow_objective));
-  EXPECT_LE(std::abs(fast_objective - 19.79423), 1e-4 * 19.79423);
+  EXPECT_LE(std::abs(fast_objective - 37.30440), 1e-4 * 37.30440);
   for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GT(MinEig(p.BlockValue(j, fast.x)), 0.0);
 }
 

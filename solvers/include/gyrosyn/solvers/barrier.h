@@ -121,9 +121,16 @@ class LmiBarrier {
 /// The barrier of an SdpProblem, exploiting the sparsity and low rank of the F_ij: per block,
 /// S = F⁻¹ by Cholesky; for every variable k of the block G_k = S F_k S is formed from a row
 /// cover of F_k (F_k = Σ_r e_r u_rᵀ + u_r e_rᵀ over a few rows r, so G_k costs O(n²·#rows)) or
-/// by a dense product when F_k is not low rank; then H_ik = Σ_{(a,b)∈F_i} F_i[a,b] G_k[a,b].
-/// Diagonal (LP) blocks cost Σ_rows nnz_row². Never forms Kronecker products.
-/// The problem must outlive the barrier.
+/// by a dense product when F_k is not low rank; then H_ik = Σ_{(a,b)∈F_i} F_i[a,b] G_k[a,b]
+/// (a gather, the contraction Adjoint() uses). ScaledHessian (the primal-dual method's Schur
+/// complement) may take two faster routes: 2 Σ_r u_rᵀ G_k(·, r) (contiguous dot products:
+/// the "dot" route, for the F_i whose cover columns are mostly full), or for a block whose
+/// covers are small enough the "pair" route: with U all its cover columns, SU = S U and
+/// W = Uᵀ S U (two GEMMs), H_ik = 2 Σ_{p∈i, q∈k} [S(r_p, r_q) W(p, q) + SU(r_q, p) SU(r_p, q)].
+/// The barrier's own Hessian keeps the gathers: its dual certificate needs H d and
+/// A*(S L(d) S) to round alike. The routes are fixed at construction from an operation count
+/// (DescribeAssembly()), so the bits do not depend on timing or threads. Diagonal (LP) blocks
+/// cost Σ_rows nnz_row². Never forms Kronecker products. The problem must outlive the barrier.
 class SdpLmiBarrier final : public LmiBarrier {
  public:
   explicit SdpLmiBarrier(const SdpProblem& problem);
@@ -147,6 +154,9 @@ class SdpLmiBarrier final : public LmiBarrier {
   bool ScaledHessian(const std::vector<Eigen::MatrixXd>& G, Eigen::MatrixXd* M) override;
   bool ScaledHessianSparse(const std::vector<Eigen::MatrixXd>& G,
                            Eigen::SparseMatrix<double>* M) override;
+  /// The ScaledHessian route of each block, e.g. "24: pair (60 cover columns); 10: products,
+  /// dot for 12 of 40 variables; 4: diagonal" (Evaluate: always products and gathers).
+  std::string DescribeAssembly() const;
 
  private:
   struct Impl;
