@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <stdexcept>
@@ -85,6 +86,24 @@ int ParseVerificationModes(const std::string& text) {
   return static_cast<int>(v);
 }
 
+// The verification model gains.json records (its `verification_model`): "full", the modal
+// r_v as text, or "auto" when the file has none (written before it existed, or without the
+// deployment checks). The file was read and validated by ReadGainTable already.
+std::string StoredVerificationModes(const std::string& path) {
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("verification_model")) return "auto";
+  const nlohmann::json& vm = j["verification_model"];
+  if (!vm.is_object()) return "auto";
+  const std::string kind = vm.value("kind", "");
+  if (kind == "full") return "full";
+  if (kind == "modal" && vm.contains("modes_per_plane") &&
+      vm["modes_per_plane"].is_number_integer()) {
+    return std::to_string(vm["modes_per_plane"].get<int>());
+  }
+  return "auto";
+}
+
 class VerifyCommand : public Command {
  public:
   void Configure(CLI::App& sub) override {
@@ -108,8 +127,9 @@ class VerifyCommand : public Command {
                  "Bisect for the largest Ts with a stable sampled GS loop in zone ≤ --max-zone");
     sub.add_option("--verification-modes", verification_modes_,
                    "Model of the deployment checks: r_v modes per plane (r ≤ r_v ≤ 2n), full, or "
-                   "auto (default: the full model up to 200 states, else max(2r, 12)); the "
-                   "full-model poles are always checked");
+                   "auto (the full model up to 200 states, else max(2r, 12)); default: the model "
+                   "the file records (verification_model), else auto; the full-model poles are "
+                   "always checked");
   }
 
   int Run() override {
@@ -126,14 +146,19 @@ class VerifyCommand : public Command {
           std::to_string(full.inputs()) + " and " + std::to_string(full.outputs()));
     }
     // The deployment checks' model (docs/synthesis.md#verification-model).
-    const int requested = ParseVerificationModes(verification_modes_);
+    const int requested = ParseVerificationModes(
+        verification_modes_.empty() ? StoredVerificationModes(gains_) : verification_modes_);
     int modes = 0;
     try {
       modes = VerificationModes(requested, rotor, table.plant.modes_per_plane);
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
-      throw std::invalid_argument("command line: --verification-modes" +
-                                  what.substr(what.find(':')));
+      throw std::invalid_argument(
+          (verification_modes_.empty()
+               ? gains_ + ": key 'verification_model.modes_per_plane' (the model it was checked "
+                          "on; --verification-modes chooses another)"
+               : std::string("command line: --verification-modes")) +
+          what.substr(what.find(':')));
     }
     std::optional<model::LpvPlant> verification;
     if (modes > 0) verification = VerificationPlant(rotor, modes);
@@ -209,7 +234,7 @@ class VerifyCommand : public Command {
   std::string perturb_ = "ki=±10%,kx=±20%";
   double sample_time_ = 0.0;
   bool max_sample_time_ = false;
-  std::string verification_modes_ = "auto";
+  std::string verification_modes_;  ///< empty: as the file records, else auto
 };
 
 }  // namespace

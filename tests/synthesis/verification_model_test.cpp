@@ -295,6 +295,11 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
                                     "an integer in [r, 2n] = [4, 6]"));
   EXPECT_THAT(low.output, HasSubstr("got 3"));
   EXPECT_FALSE(fs::exists(fs::path(out.path()) / "low" / "gains.json"));
+  // verify without the flag checks on the model the file records.
+  const auto as_stored = RunGyrosyn("vmodel_cli", "verify --gains '" + out.path() +
+                                                      "/gains.json' --json", "OMP_NUM_THREADS=1");
+  ASSERT_EQ(as_stored.code, 0) << as_stored.output;
+  EXPECT_THAT(as_stored.output, HasSubstr("\"modes_per_plane\": 5"));
   const auto word = RunGyrosyn("vmodel_cli", "verify --gains '" + (Dir() / "gains.json").string() +
                                                  "' --verification-modes some");
   EXPECT_EQ(word.code, 2) << word.output;
