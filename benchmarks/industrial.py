@@ -16,17 +16,17 @@ benchmarks/results/industrial.md (or --out) atomically and prints it. About 5 mi
 """
 import json
 import os
+import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
-import shutil
-import subprocess
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
-import peers  # noqa: E402  (run, blas_of: the same process timing as the peer table)
+import peers  # noqa: E402  (run, blas_of, write_table: as for the peer table)
 
 
 def main():
@@ -118,21 +118,12 @@ def main():
                 on = f"full model ({vm.get('states', '?')} states)" if vm else "—"
                 err = "—"
             gamma = gains.get("gamma", float("nan"))
-            timed_out = code == -9
             lines.append(
-                f"| {label} | {'timeout' if timed_out else code} | {gamma:.10g} | "
+                f"| {label} | {'timeout' if code == -9 else code} | {gamma:.10g} | "
                 f"{med:.2f} [{min(cpu):.2f}–{max(cpu):.2f}] | "
                 f"{statistics.median(x[1] for x in s):.2f} | "
                 f"{max(x[2] for x in s):.0f} | {med / ref:.1f} | {on} | {err} |")
-        text = "\n".join(lines) + "\n"
-        os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
-        tmp = out_path + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, out_path)
-        print(text)
+        peers.write_table("\n".join(lines) + "\n", out_path)
         return 0
     finally:
         shutil.rmtree(work, ignore_errors=True)

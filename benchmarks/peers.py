@@ -74,6 +74,18 @@ def blas_of(path):
     return os.path.basename(real)
 
 
+def write_table(text, out_path):
+    """Writes a results table atomically (a temporary file renamed into place) and prints it."""
+    os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
+    tmp = out_path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, out_path)
+    print(text)
+
+
 def run(cmd, timeout, cwd=None):
     """(cpu s, wall s, peak MiB, exit code, stdout) of one whole process.
 
@@ -398,15 +410,7 @@ def bench(gyrosyn, programs, cvxopt_python, cvxopt_so, work, repeat, quick, time
                          f"thread, {two['wall']:.3f} s with 2 ({one['wall'] / two['wall']:.2f}×)."
                          "\n")
 
-    text = "\n".join(lines) + "\n"
-    os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
-    tmp = out_path + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, out_path)
-    print(text)
+    write_table("\n".join(lines) + "\n", out_path)
     return 0
 
 

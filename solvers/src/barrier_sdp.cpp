@@ -87,9 +87,9 @@ struct BlockData {
   // Dot route of the gathers (dense blocks off the pair route): for a variable i whose cover
   // columns are mostly full, tr(F_i G) = 2 Σ_{p∈i} u_pᵀ G(·, r_p) with G symmetric, one
   // contiguous dot product of length dim per cover column instead of nnz(F_i) indirect loads.
-  // dot_first[i] < 0: gather; else columns [dot_first[i], dot_first[i+1]) of dot_u (only
-  // valid for dot variables; dot_first[nv] closes the last).
-  std::vector<int> dot_first, dot_end;
+  // dot_first[i] < 0: gather; else variable i's cover columns are dot_u's columns
+  // [dot_first[i], dot_first[i] + |cover_rows[i]|).
+  std::vector<int> dot_first;
   std::vector<int> dot_row;  // r_p per dot column
   Eigen::MatrixXd dot_u;     // (dim × dot columns)
   bool any_dot = false;
@@ -155,49 +155,49 @@ void BuildCover(int dim, const std::vector<int>& rr, const std::vector<int>& cc,
   u->setFromTriplets(trip.begin(), trip.end());
 }
 
+// Variable k's cover columns u_p, dense, into columns first, first + 1, … of *U (zeroed by the
+// caller), and their rows r_p appended to *rows.
+void CopyCover(const BlockData& b, int k, int first, Eigen::MatrixXd* U, std::vector<int>* rows) {
+  const Eigen::SparseMatrix<double>& u = b.cover_u[k];
+  for (int c = 0; c < u.outerSize(); ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(u, c); it; ++it) {
+      (*U)(it.row(), first + c) = it.value();
+    }
+    rows->push_back(b.cover_rows[k][c]);
+  }
+}
+
 // Sets b.pair_route (and U, col_row, var_cols) when the pair formula is cheaper for this dense
 // block than the per-variable products and gathers. Costs in multiply-adds, the GEMMs counted
 // at half (they run at about twice the rate of the indirect gathers here).
 void ChoosePairRoute(BlockData* b) {
   const int n = b->dim;
   const int nv = static_cast<int>(b->vars.size());
-  double columns = 0.0, old_cost = 0.0, gathered = 0.0;
-  std::vector<double> nnz(static_cast<size_t>(nv));
+  // Blocks below 20 rows keep the per-variable route: their products cost next to nothing.
+  if (n < 20) return;
+  // columns: C so far; pairs: Σ_k |cover_k|·Σ_{i≤k} |cover_i|; gathered: Σ_{i≤k} nnz(F_i).
+  double columns = 0.0, pairs = 0.0, old_cost = 0.0, gathered = 0.0;
   for (int k = 0; k < nv; ++k) {
     const double c = static_cast<double>(b->cover_rows[k].size());
     columns += c;
-    nnz[k] = b->start[k + 1] - b->start[k];
+    pairs += c * columns;
     // G_k = S F_k S: the cover's two products and the symmetrisation, or two dense products.
     old_cost += b->use_cover[k] ? (2.0 * c + 1.0) * n * n : 2.0 * n * n * n;
-    gathered += nnz[k];
+    gathered += b->start[k + 1] - b->start[k];
     old_cost += gathered;  // the entries i ≤ k gather nnz(F_i) each
   }
-  double pairs = 0.0, prefix = 0.0;
-  for (int k = 0; k < nv; ++k) {
-    const double c = static_cast<double>(b->cover_rows[k].size());
-    prefix += c;
-    pairs += c * prefix;
-  }
   const double new_cost = 0.5 * (2.0 * n * n * columns + n * columns * columns) + 2.0 * pairs;
-  // W is C × C: at most 3000 columns (72 MB) per block. Blocks below 20 rows keep the
-  // per-variable route: their products cost next to nothing either way.
-  // A fifth of margin: the estimate is rough, and near a tie the GEMMs lose (theta1: 0.96).
-  if (!(new_cost < 0.8 * old_cost) || columns > 3000.0 || n < 20) return;
+  // W is C × C: at most 3000 columns (72 MB) per block. A fifth of margin: the estimate is
+  // rough, and near a tie the GEMMs lose (theta1: 0.96).
+  if (!(new_cost < 0.8 * old_cost) || columns > 3000.0) return;
   b->pair_route = true;
   const int C = static_cast<int>(columns);
   b->U.setZero(n, C);
   b->col_row.clear();
   b->var_cols.assign(1, 0);
-  int col = 0;
   for (int k = 0; k < nv; ++k) {
-    const Eigen::SparseMatrix<double>& u = b->cover_u[k];
-    for (int c = 0; c < u.outerSize(); ++c, ++col) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(u, c); it; ++it) {
-        b->U(it.row(), col) = it.value();
-      }
-      b->col_row.push_back(b->cover_rows[k][c]);
-    }
-    b->var_cols.push_back(col);
+    CopyCover(*b, k, b->var_cols.back(), &b->U, &b->col_row);
+    b->var_cols.push_back(b->var_cols.back() + static_cast<int>(b->cover_rows[k].size()));
   }
 }
 
@@ -208,7 +208,6 @@ void ChooseDotRoute(BlockData* b) {
   const int n = b->dim;
   const int nv = static_cast<int>(b->vars.size());
   b->dot_first.assign(static_cast<size_t>(nv), -1);
-  b->dot_end.assign(static_cast<size_t>(nv), -1);
   b->dot_row.clear();
   b->any_dot = false;
   if (n < 20) return;  // small blocks: the gathers cost next to nothing
@@ -221,21 +220,12 @@ void ChooseDotRoute(BlockData* b) {
       chosen.push_back(k);
       b->dot_first[k] = columns;
       columns += static_cast<int>(c);
-      b->dot_end[k] = columns;
     }
   }
   b->any_dot = !chosen.empty();
   if (!b->any_dot) return;
   b->dot_u.setZero(n, columns);
-  for (int k : chosen) {
-    const Eigen::SparseMatrix<double>& u = b->cover_u[k];
-    for (int c = 0; c < u.outerSize(); ++c) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(u, c); it; ++it) {
-        b->dot_u(it.row(), b->dot_first[k] + c) = it.value();
-      }
-      b->dot_row.push_back(b->cover_rows[k][c]);
-    }
-  }
+  for (int k : chosen) CopyCover(*b, k, b->dot_first[k], &b->dot_u, &b->dot_row);
 }
 
 // Where the Hessian contributions of a block go: a dense lower triangle ...
@@ -766,7 +756,8 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
         for (int i = 0; i <= k; ++i) {
           if (dot && b.dot_first[i] >= 0) {
             double acc = 0.0;
-            for (int p = b.dot_first[i]; p < b.dot_end[i]; ++p) {
+            const int end = b.dot_first[i] + static_cast<int>(b.cover_rows[i].size());
+            for (int p = b.dot_first[i]; p < end; ++p) {
               acc += Eigen::Map<const Eigen::VectorXd>(b.dot_u.data() + p * n, n)
                          .dot(Eigen::Map<const Eigen::VectorXd>(g + b.dot_row[p] * n, n));
             }

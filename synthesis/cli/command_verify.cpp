@@ -8,7 +8,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <stdexcept>
@@ -86,24 +85,6 @@ int ParseVerificationModes(const std::string& text) {
   return static_cast<int>(v);
 }
 
-// The verification model gains.json records (its `verification_model`): "full", the modal
-// r_v as text, or "auto" when the file has none (written before it existed, or without the
-// deployment checks). The file was read and validated by ReadGainTable already.
-std::string StoredVerificationModes(const std::string& path) {
-  std::ifstream in(path);
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (!j.is_object() || !j.contains("verification_model")) return "auto";
-  const nlohmann::json& vm = j["verification_model"];
-  if (!vm.is_object()) return "auto";
-  const std::string kind = vm.value("kind", "");
-  if (kind == "full") return "full";
-  if (kind == "modal" && vm.contains("modes_per_plane") &&
-      vm["modes_per_plane"].is_number_integer()) {
-    return std::to_string(vm["modes_per_plane"].get<int>());
-  }
-  return "auto";
-}
-
 class VerifyCommand : public Command {
  public:
   void Configure(CLI::App& sub) override {
@@ -145,21 +126,27 @@ class VerifyCommand : public Command {
           std::to_string(table.outputs()) + " outputs, the rotor has " +
           std::to_string(full.inputs()) + " and " + std::to_string(full.outputs()));
     }
-    // The deployment checks' model (docs/synthesis.md#verification-model).
-    const int requested = ParseVerificationModes(
-        verification_modes_.empty() ? StoredVerificationModes(gains_) : verification_modes_);
-    int modes = 0;
-    try {
-      modes = VerificationModes(requested, rotor, table.plant.modes_per_plane);
-    } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      throw std::invalid_argument(
-          (verification_modes_.empty()
-               ? gains_ + ": key 'verification_model.modes_per_plane' (the model it was checked "
-                          "on; --verification-modes chooses another)"
-               : std::string("command line: --verification-modes")) +
-          what.substr(what.find(':')));
+    // The deployment checks' model (docs/synthesis.md#verification-model): the flag's, else
+    // the one the file records, else auto.
+    const VerificationModelReport& stored = table.verification_model;
+    const int requested =
+        !verification_modes_.empty() ? ParseVerificationModes(verification_modes_)
+        : stored.full_states == 0    ? kVerificationModesAuto
+        : stored.reduced             ? stored.modes_per_plane
+                                     : kVerificationModesFull;
+    if (requested >= 1) {
+      const std::string rule =
+          VerificationModesRule(requested, rotor, table.plant.modes_per_plane);
+      if (!rule.empty()) {
+        throw std::invalid_argument(
+            (verification_modes_.empty()
+                 ? gains_ + ": key 'verification_model.modes_per_plane' (the model it was "
+                            "checked on; --verification-modes chooses another): "
+                 : std::string("command line: --verification-modes: ")) +
+            rule);
+      }
     }
+    const int modes = VerificationModes(requested, rotor, table.plant.modes_per_plane);
     std::optional<model::LpvPlant> verification;
     if (modes > 0) verification = VerificationPlant(rotor, modes);
     const model::LpvPlant& truth = verification ? *verification : full;

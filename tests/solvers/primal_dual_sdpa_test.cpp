@@ -97,6 +97,12 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
   }
 }
 
+// SDPLIB control3–7 with their optima (README_SDPLIB.md): where the primal-dual end game breaks
+// down, in a way that follows the rounding.
+const std::vector<std::pair<std::string, double>> kControl3To7 = {
+    {"control3", 13.63327}, {"control4", 19.79423}, {"control5", 16.88360},
+    {"control6", 37.30440}, {"control7", 20.62507}};
+
 // Near the optimum of control3–7 the Cholesky factorisation of the Newton matrix breaks down
 // and the steps may collapse (1e-4 … 1e-11). Which of them collapse, and for how long, follows
 // the rounding of a Schur matrix singular to working precision (the portable build: control6
@@ -105,11 +111,8 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
 // for the 8-iteration merit test: never later than the merit test, with the same best iterate,
 // and earlier on at least one of them.
 TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBestIterate) {
-  const std::vector<std::pair<std::string, double>> problems = {
-      {"control3", 13.63327}, {"control4", 19.79423}, {"control5", 16.88360},
-      {"control6", 37.30440}, {"control7", 20.62507}};
   int saved = 0;
-  for (const auto& [name, optimum] : problems) {
+  for (const auto& [name, optimum] : kControl3To7) {
     SCOPED_TRACE(name);
     const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s");
     SdpLmiBarrier barrier(p);
@@ -139,11 +142,8 @@ TEST(PrimalDualSdpaTest, CollapsedStepsEndThePrimalDualStageEarlyWithTheSameBest
 // control3–7: never worse (to rounding), and ≥ 4× smaller on at least three of them. The whole
 // solve of each stays optimal with its certificate.
 TEST(PrimalDualSdpaTest, ShiftedRetryCarriesThePrimalDualStageCloserToTheOptimum) {
-  const std::vector<std::pair<std::string, double>> problems = {
-      {"control3", 13.63327}, {"control4", 19.79423}, {"control5", 16.88360},
-      {"control6", 37.30440}, {"control7", 20.62507}};
   int improved = 0;
-  for (const auto& [name, optimum] : problems) {
+  for (const auto& [name, optimum] : kControl3To7) {
     SCOPED_TRACE(name);
     const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s");
     SdpLmiBarrier barrier(p);

@@ -300,6 +300,15 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
                                                       "/gains.json' --json", "OMP_NUM_THREADS=1");
   ASSERT_EQ(as_stored.code, 0) << as_stored.output;
   EXPECT_THAT(as_stored.output, HasSubstr("\"modes_per_plane\": 5"));
+  // A recorded model that is not one is bad input, named by its key.
+  nlohmann::json edited = j;
+  edited["verification_model"]["kind"] = "half";
+  const std::string edited_path = out.path() + "/edited.json";
+  std::ofstream(edited_path) << edited.dump();
+  const auto bad_kind = RunGyrosyn("vmodel_cli", "verify --gains '" + edited_path + "'");
+  EXPECT_EQ(bad_kind.code, 2) << bad_kind.output;
+  EXPECT_THAT(bad_kind.output,
+              HasSubstr("key 'verification_model.kind': must be \"full\" or \"modal\""));
   const auto word = RunGyrosyn("vmodel_cli", "verify --gains '" + (Dir() / "gains.json").string() +
                                                  "' --verification-modes some");
   EXPECT_EQ(word.code, 2) << word.output;

@@ -120,15 +120,19 @@ int VerificationModes(int requested, const model::RotorModel& rotor, int design_
     const int r = std::min(max_r, std::max(2 * design_modes, 12));
     return r == max_r ? 0 : r;
   }
-  if (requested < std::max(1, design_modes) || requested > max_r) {
-    throw std::invalid_argument(
-        "verification.model_modes: must be an integer in [r, 2n] = [" +
-        std::to_string(std::max(1, design_modes)) + ", " + std::to_string(max_r) +
-        "] for this design and rotor (at least the design's modes per plane), \"auto\" or "
-        "\"full\", got " +
-        std::to_string(requested));
-  }
+  const std::string rule = VerificationModesRule(requested, rotor, design_modes);
+  if (!rule.empty()) throw std::invalid_argument("verification.model_modes: " + rule);
   return requested;
+}
+
+std::string VerificationModesRule(int requested, const model::RotorModel& rotor,
+                                  int design_modes) {
+  const int low = std::max(1, design_modes), high = rotor.dofs_per_plane;
+  if (requested >= low && requested <= high) return "";
+  return "must be an integer in [r, 2n] = [" + std::to_string(low) + ", " +
+         std::to_string(high) +
+         "] for this design and rotor (at least the design's modes per plane), \"auto\" or "
+         "\"full\", got " + std::to_string(requested);
 }
 
 model::LpvPlant VerificationPlant(const model::RotorModel& rotor, int modes) {

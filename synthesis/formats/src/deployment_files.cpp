@@ -161,7 +161,40 @@ void AddDeploymentJson(const GainTable& t, json* gains) {
   }
 }
 
+namespace {
+
+// verification_model.{kind, modes_per_plane, states, full_states}: the model the checks ran on
+// (the errors are recomputed by verify, not read).
+void ReadVerificationModel(const json& j, const std::string& source, GainTable* t) {
+  if (!j.contains("verification_model")) return;
+  const json& vm = j["verification_model"];
+  auto integer = [&](const char* key, int low) {
+    if (!vm.is_object() || !vm.contains(key) || !vm[key].is_number_integer() ||
+        vm[key].get<long long>() < low || vm[key].get<long long>() > 100000000) {
+      throw std::invalid_argument(source + ": key 'verification_model." + key +
+                                  "': must be an integer ≥ " + std::to_string(low));
+    }
+    return vm[key].get<int>();
+  };
+  const std::string kind = vm.is_object() && vm.contains("kind") && vm["kind"].is_string()
+                               ? vm["kind"].get<std::string>()
+                               : "";
+  if (kind != "full" && kind != "modal") {
+    throw std::invalid_argument(source +
+                                ": key 'verification_model.kind': must be \"full\" or \"modal\"");
+  }
+  VerificationModelReport& m = t->verification_model;
+  m = VerificationModelReport{};
+  m.reduced = kind == "modal";
+  m.states = integer("states", 1);
+  m.full_states = integer("full_states", 1);
+  if (m.reduced) m.modes_per_plane = integer("modes_per_plane", 1);
+}
+
+}  // namespace
+
 void ReadDeploymentJson(const json& j, const std::string& source, GainTable* t) {
+  ReadVerificationModel(j, source, t);
   if (!j.contains("sampled")) return;
   const json& s = j["sampled"];
   if (!s.is_object() || !s.contains("sample_time") || !s["sample_time"].is_number()) {

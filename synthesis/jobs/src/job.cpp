@@ -801,15 +801,10 @@ void CheckJobForRotor(const JobSpec& job, const model::RotorModel& rotor,
   }
   const int modes = job.design.deployment.verification_modes;
   if (modes >= 1) {
-    const int low = job.design.reduction.automatic_order ? 1 : job.design.reduction.modes_per_plane;
-    if (modes < low || modes > rotor.dofs_per_plane) {
-      Fail(job.Origin("verification.model_modes") + suffix,
-           "must be an integer in [r, 2n] = [" + std::to_string(low) + ", " +
-               std::to_string(rotor.dofs_per_plane) +
-               "] for this design and rotor (at least the design's modes per plane), \"auto\" "
-               "or \"full\", got " +
-               std::to_string(modes));
-    }
+    const std::string rule = synthesis::VerificationModesRule(
+        modes, rotor,
+        job.design.reduction.automatic_order ? 1 : job.design.reduction.modes_per_plane);
+    if (!rule.empty()) Fail(job.Origin("verification.model_modes") + suffix, rule);
   }
   const double pmax = rotor.spec.max_speed;
   const double lq = job.design.synthesis.lq_speed;

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "gyrosyn/model/lpv_plant.h"
@@ -46,9 +47,15 @@ struct DeploymentSettings {
 
 enum class ControllerKind { kGainScheduled, kLq };
 
+/// The rule of an explicit r_v (`requested` ≥ 1) for a design with `design_modes` per plane
+/// (1 when the order is still to be searched) on `rotor`: r ≤ r_v ≤ 2n. Empty when it holds,
+/// else the message without a key ("must be an integer in [r, 2n] = [3, 6] …, got 9").
+std::string VerificationModesRule(int requested, const model::RotorModel& rotor,
+                                  int design_modes);
+
 /// The modes per plane the deployment checks of a design with `design_modes` per plane run on
 /// for `requested` (DeploymentSettings::verification_modes): 0 = the full model. Throws
-/// std::invalid_argument (key verification.model_modes) when r_v exceeds the rotor's 2n.
+/// std::invalid_argument (key verification.model_modes) when VerificationModesRule fails.
 int VerificationModes(int requested, const model::RotorModel& rotor, int design_modes);
 
 /// The plant the deployment checks run on: FullModel(rotor) for modes = 0, else the modal

@@ -92,7 +92,7 @@ struct VerificationModelReport {
   bool reduced = false;     ///< false: every check ran on the full model itself
   int modes_per_plane = 0;  ///< of the verification model (0 when not reduced)
   int states = 0;           ///< plant states of the model the checks ran on
-  int full_states = 0;      ///< plant states of the full model
+  int full_states = 0;      ///< plant states of the full model (0: no checks run or recorded)
   /// max over the dense speeds of |max Re λ(verification model) − max Re λ(full model)|, s⁻¹,
   /// of the nominal GS and LQ loops (both are computed at every dense speed).
   double gs_max_real_error = 0.0, lq_max_real_error = 0.0;

@@ -23,7 +23,9 @@ nlohmann::json MaxSampleTimeToJson(const MaxSampleTime& result, int inputs);
 /// sample_time, the discrete tables and their checks) and `perturbation` to a gains.json object.
 void AddDeploymentJson(const GainTable& table, nlohmann::json* gains);
 /// Reads back what `gyrosyn verify` needs: sampled.sample_time (the discrete tables are
-/// re-derived from the continuous table, which determines them). Throws std::invalid_argument.
+/// re-derived from the continuous table, which determines them) and, when present,
+/// verification_model.{kind, modes_per_plane, states, full_states} into
+/// table->verification_model (full_states = 0: none recorded). Throws std::invalid_argument.
 void ReadDeploymentJson(const nlohmann::json& gains, const std::string& source, GainTable* table);
 
 /// C99 text of the discrete controllers for gains.h (empty when the table has none):
