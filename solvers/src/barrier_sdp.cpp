@@ -79,9 +79,9 @@ struct BlockData {
   // then O(|cover_i|·|cover_k|) per Hessian entry instead of a product S F_k S per variable
   // and a gather of nnz(F_i) per entry.
   bool pair_route = false;
-  Eigen::MatrixXd U;           // (dim × C) the cover columns of every variable, in order
-  std::vector<int> col_row;    // r_p of each cover column
-  std::vector<int> var_cols;   // columns [var_cols[k], var_cols[k+1]) belong to local var k
+  Eigen::MatrixXd U;                   // (dim × C) the cover columns of every variable, in order
+  std::vector<int> col_row;            // r_p of each cover column
+  std::vector<int> var_cols;           // columns [var_cols[k], var_cols[k+1]) belong to local var k
   mutable Eigen::MatrixXd SU, SUt, W;  // workspace of the last assembly
 
   // Dot route of the gathers (dense blocks off the pair route): for a variable i whose cover
@@ -703,10 +703,10 @@ void SdpLmiBarrier::Impl::Assemble(const std::vector<const Eigen::MatrixXd*>& Sj
             double acc = 0.0;
             for (int q = cols[k]; q < cols[k + 1]; ++q) {
               const int rq = crow[q];
-              const double* __restrict w_q = b.W.data() + q * C;       // W(·, q)
-              const double* __restrict su_q = b.SU.data() + q * n;     // SU(·, q)
-              const double* __restrict sut_rq = b.SUt.data() + rq * C; // SU(r_q, ·)
-              const double* __restrict s_rq = S.data() + rq * n;       // S(·, r_q)
+              const double* __restrict w_q = b.W.data() + q * C;        // W(·, q)
+              const double* __restrict su_q = b.SU.data() + q * n;      // SU(·, q)
+              const double* __restrict sut_rq = b.SUt.data() + rq * C;  // SU(r_q, ·)
+              const double* __restrict s_rq = S.data() + rq * n;        // S(·, r_q)
               for (int p = cols[i]; p < cols[i + 1]; ++p) {
                 const int rp = crow[p];
                 acc += s_rq[rp] * w_q[p] + sut_rq[p] * su_q[rp];

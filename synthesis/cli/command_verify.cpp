@@ -129,14 +129,12 @@ class VerifyCommand : public Command {
     // The deployment checks' model (docs/synthesis.md#verification-model): the flag's, else
     // the one the file records, else auto.
     const VerificationModelReport& stored = table.verification_model;
-    const int requested =
-        !verification_modes_.empty() ? ParseVerificationModes(verification_modes_)
-        : stored.full_states == 0    ? kVerificationModesAuto
-        : stored.reduced             ? stored.modes_per_plane
-                                     : kVerificationModesFull;
+    const int requested = !verification_modes_.empty() ? ParseVerificationModes(verification_modes_)
+                          : stored.full_states == 0    ? kVerificationModesAuto
+                          : stored.reduced             ? stored.modes_per_plane
+                                                       : kVerificationModesFull;
     if (requested >= 1) {
-      const std::string rule =
-          VerificationModesRule(requested, rotor, table.plant.modes_per_plane);
+      const std::string rule = VerificationModesRule(requested, rotor, table.plant.modes_per_plane);
       if (!rule.empty()) {
         throw std::invalid_argument(
             (verification_modes_.empty()

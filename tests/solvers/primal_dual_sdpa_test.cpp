@@ -4,10 +4,10 @@
 // duality gap cᵀx − tr(F0 Z) below the tolerance; the objective against SDPLIB's (or CSDP's)
 // optimum. Also: the structured and SDPA forms of the same problem give the same optimum for
 // every native backend, and the CHOLMOD path of the Newton matrix agrees with the dense one.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <tuple>
-#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -99,9 +99,11 @@ TEST(PrimalDualSdpaTest, SdplibProblemsWithCertificates) {
 
 // SDPLIB control3–7 with their optima (README_SDPLIB.md): where the primal-dual end game breaks
 // down, in a way that follows the rounding.
-const std::vector<std::pair<std::string, double>> kControl3To7 = {
-    {"control3", 13.63327}, {"control4", 19.79423}, {"control5", 16.88360},
-    {"control6", 37.30440}, {"control7", 20.62507}};
+const std::vector<std::pair<std::string, double>> kControl3To7 = {{"control3", 13.63327},
+                                                                  {"control4", 19.79423},
+                                                                  {"control5", 16.88360},
+                                                                  {"control6", 37.30440},
+                                                                  {"control7", 20.62507}};
 
 // Near the optimum of control3–7 the Cholesky factorisation of the Newton matrix breaks down
 // and the steps may collapse (1e-4 … 1e-11). Which of them collapse, and for how long, follows

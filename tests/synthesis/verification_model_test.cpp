@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,8 +38,8 @@ class VerificationModelTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new ScopedTempDir("vmodel");
-    const auto r = RunGyrosyn(
-        "vmodel", "synth --grid 5 --solver fast --out '" + dir_->path() + "'", "OMP_NUM_THREADS=1");
+    const auto r = RunGyrosyn("vmodel", "synth --grid 5 --solver fast --out '" + dir_->path() + "'",
+                              "OMP_NUM_THREADS=1");
     ASSERT_EQ(r.code, 0) << r.output;
   }
   static void TearDownTestSuite() {
@@ -125,10 +125,10 @@ TEST_F(VerificationModelTest, ReducedNominalLoopsKeepTheFullPolesAndMeasureTheir
   // reported speeds (0, p_max and the worst speeds).
   double re_error = 0.0, lq_re_error = 0.0;
   for (size_t k = 0; k < exact.speeds.size(); ++k) {
-    re_error = std::max(re_error, std::abs(reduced.gs.per_speed_max_real[k] -
-                                           exact.gs.per_speed_max_real[k]));
-    lq_re_error = std::max(lq_re_error, std::abs(reduced.lq.per_speed_max_real[k] -
-                                                 exact.lq.per_speed_max_real[k]));
+    re_error = std::max(
+        re_error, std::abs(reduced.gs.per_speed_max_real[k] - exact.gs.per_speed_max_real[k]));
+    lq_re_error = std::max(
+        lq_re_error, std::abs(reduced.lq.per_speed_max_real[k] - exact.lq.per_speed_max_real[k]));
   }
   EXPECT_GT(re_error, 1e-6);  // two modes per plane dropped: a real, measurable change
   EXPECT_NEAR(m.gs_max_real_error, re_error, 1e-7);
@@ -140,8 +140,8 @@ TEST_F(VerificationModelTest, ReducedNominalLoopsKeepTheFullPolesAndMeasureTheir
             m.peak_speeds.end());
   double peak_error = 0.0;
   for (double p : m.peak_speeds) {
-    const size_t k = static_cast<size_t>(
-        std::find(exact.speeds.begin(), exact.speeds.end(), p) - exact.speeds.begin());
+    const size_t k = static_cast<size_t>(std::find(exact.speeds.begin(), exact.speeds.end(), p) -
+                                         exact.speeds.begin());
     ASSERT_LT(k, exact.speeds.size()) << p;
     peak_error = std::max(
         peak_error, std::abs(reduced.gs.iso.per_speed[k].peak - exact.gs.iso.per_speed[k].peak));
@@ -190,8 +190,8 @@ TEST_F(VerificationModelTest, DeploymentChecksRunTheBoxOnTheVerificationModel) {
   for (size_t c = 1; c < 5; ++c) {
     EXPECT_EQ(reduced.perturbation.corners[c].gs_max_real, box4.corners[c].gs_max_real) << c;
     EXPECT_EQ(reduced.perturbation.corners[c].gs_iso.peak, box4.corners[c].gs_iso.peak) << c;
-    differs |= reduced.perturbation.corners[c].gs_max_real !=
-               exact.perturbation.corners[c].gs_max_real;
+    differs |=
+        reduced.perturbation.corners[c].gs_max_real != exact.perturbation.corners[c].gs_max_real;
   }
   EXPECT_TRUE(differs) << "the box ran on the full model";
 
@@ -218,8 +218,7 @@ TEST_F(VerificationModelTest, DeploymentChecksRunTheBoxOnTheVerificationModel) {
   given.verification_model.lq_max_real_error = 0.0;
   given.verification_model.gs_max_real_error = 0.11 * closest;  // the larger error counts
   EXPECT_THAT(DeploymentReport(given), HasSubstr("UNDECIDED, peak"));
-  EXPECT_THAT(DeploymentReport(given),
-              HasSubstr("check with --verification-modes full"));
+  EXPECT_THAT(DeploymentReport(given), HasSubstr("check with --verification-modes full"));
   EXPECT_THAT(DeploymentReport(exact), Not(HasSubstr("UNDECIDED")));
 }
 
@@ -229,12 +228,9 @@ TEST(VerificationModelKey, JobFileAcceptsAutoFullOrAModeCount) {
   EXPECT_EQ(ParseJobToml("[verification]\nmodel_modes = \"full\"\n", "job.toml")
                 .design.deployment.verification_modes,
             kVerificationModesFull);
-  const JobSpec twelve =
-      ParseJobToml("[verification]\nmodel_modes = 12\n", "job.toml");
+  const JobSpec twelve = ParseJobToml("[verification]\nmodel_modes = 12\n", "job.toml");
   EXPECT_EQ(twelve.design.deployment.verification_modes, 12);
-  EXPECT_EQ(ParseJobJson(twelve.ToJson(), "job.json")
-                .design.deployment.verification_modes,
-            12);
+  EXPECT_EQ(ParseJobJson(twelve.ToJson(), "job.json").design.deployment.verification_modes, 12);
   EXPECT_THAT(ErrorOf([] { ParseJobToml("[verification]\nmodel_modes = \"half\"\n", "j.toml"); }),
               HasSubstr("j.toml:2: key 'verification.model_modes': must be an integer ≥ 1, "
                         "\"auto\" or \"full\", got 'half'"));
@@ -252,10 +248,10 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   EXPECT_EQ(stored["verification_model"]["states"], 24);
 
   const ScopedTempDir out("vmodel_cli");
-  const auto r = RunGyrosyn("vmodel_cli",
-                            "synth --grid 5 --solver fast --verification-modes 5 --out '" +
-                                out.path() + "'",
-                            "OMP_NUM_THREADS=1");
+  const auto r =
+      RunGyrosyn("vmodel_cli",
+                 "synth --grid 5 --solver fast --verification-modes 5 --out '" + out.path() + "'",
+                 "OMP_NUM_THREADS=1");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("verification model: modal, 5 modes per plane"));
   nlohmann::json j;
@@ -271,15 +267,15 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   EXPECT_NEAR(j["verification"]["full_max_real"].get<double>(),
               stored["verification"]["full_max_real"].get<double>(), 1e-7);
 
-  const auto v = RunGyrosyn("vmodel_cli",
-                            "verify --gains '" + (Dir() / "gains.json").string() +
-                                "' --verification-modes 4 --json",
-                            "OMP_NUM_THREADS=1");
+  const auto v = RunGyrosyn(
+      "vmodel_cli",
+      "verify --gains '" + (Dir() / "gains.json").string() + "' --verification-modes 4 --json",
+      "OMP_NUM_THREADS=1");
   ASSERT_EQ(v.code, 0) << v.output;
   EXPECT_THAT(v.output, HasSubstr("\"modes_per_plane\": 4"));
 
-  const auto bad = RunGyrosyn("vmodel_cli", "synth --grid 5 --verification-modes 9 --out '" +
-                                                out.path() + "/bad'");
+  const auto bad = RunGyrosyn(
+      "vmodel_cli", "synth --grid 5 --verification-modes 9 --out '" + out.path() + "/bad'");
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_THAT(bad.output, HasSubstr("command line: --verification-modes: must be an integer in "
                                     "[r, 2n] = [3, 6]"));
@@ -288,16 +284,16 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   const fs::path job = fs::path(out.path()) / "job.toml";
   std::ofstream(job.string()) << "[reduction]\nmodes_per_plane = 4\n\n[verification]\n"
                                  "model_modes = 3\n";
-  const auto low = RunGyrosyn("vmodel_cli", "synth --job '" + job.string() + "' --out '" +
-                                                out.path() + "/low'");
+  const auto low =
+      RunGyrosyn("vmodel_cli", "synth --job '" + job.string() + "' --out '" + out.path() + "/low'");
   EXPECT_EQ(low.code, 2) << low.output;
   EXPECT_THAT(low.output, HasSubstr(job.string() + ":5: key 'verification.model_modes': must be "
-                                    "an integer in [r, 2n] = [4, 6]"));
+                                                   "an integer in [r, 2n] = [4, 6]"));
   EXPECT_THAT(low.output, HasSubstr("got 3"));
   EXPECT_FALSE(fs::exists(fs::path(out.path()) / "low" / "gains.json"));
   // verify without the flag checks on the model the file records.
-  const auto as_stored = RunGyrosyn("vmodel_cli", "verify --gains '" + out.path() +
-                                                      "/gains.json' --json", "OMP_NUM_THREADS=1");
+  const auto as_stored = RunGyrosyn(
+      "vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --json", "OMP_NUM_THREADS=1");
   ASSERT_EQ(as_stored.code, 0) << as_stored.output;
   EXPECT_THAT(as_stored.output, HasSubstr("\"modes_per_plane\": 5"));
   // A recorded model that is not one is bad input, named by its key.

@@ -105,9 +105,9 @@ std::vector<FieldError> DeploymentSettings::Check() const {
                       "must be a fraction in [0, 0.9], got " + Fmt("%.17g", perturb_kx)});
   }
   if (verification_modes < kVerificationModesAuto) {
-    errors.push_back({"verification.model_modes",
-                      "must be an integer ≥ 1, \"auto\" or \"full\", got " +
-                          std::to_string(verification_modes)});
+    errors.push_back(
+        {"verification.model_modes", "must be an integer ≥ 1, \"auto\" or \"full\", got " +
+                                         std::to_string(verification_modes)});
   }
   return errors;
 }
@@ -125,14 +125,13 @@ int VerificationModes(int requested, const model::RotorModel& rotor, int design_
   return requested;
 }
 
-std::string VerificationModesRule(int requested, const model::RotorModel& rotor,
-                                  int design_modes) {
+std::string VerificationModesRule(int requested, const model::RotorModel& rotor, int design_modes) {
   const int low = std::max(1, design_modes), high = rotor.dofs_per_plane;
   if (requested >= low && requested <= high) return "";
-  return "must be an integer in [r, 2n] = [" + std::to_string(low) + ", " +
-         std::to_string(high) +
+  return "must be an integer in [r, 2n] = [" + std::to_string(low) + ", " + std::to_string(high) +
          "] for this design and rotor (at least the design's modes per plane), \"auto\" or "
-         "\"full\", got " + std::to_string(requested);
+         "\"full\", got " +
+         std::to_string(requested);
 }
 
 model::LpvPlant VerificationPlant(const model::RotorModel& rotor, int modes) {
@@ -347,8 +346,8 @@ double PeakDifference(double a, double b) {
 
 // The verification model's measured error (NominalLoops::model) and the full model's poles.
 bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& full,
-                              const model::LpvPlant& verification,
-                              const std::atomic<bool>* cancel, int threads, NominalLoops* out) {
+                              const model::LpvPlant& verification, const std::atomic<bool>* cancel,
+                              int threads, NominalLoops* out) {
   const std::vector<double>& speeds = out->speeds;
   const bool have_lq = table.lq.K.size() != 0;
   VerificationModelReport& m = out->model;
@@ -424,8 +423,8 @@ NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& fu
   NominalLoops out;
   out.speeds = DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points);
   const model::LpvPlant& truth = verification != nullptr ? *verification : full;
-  out.gs =
-      CheckContinuousLoop(table, truth, ControllerKind::kGainScheduled, out.speeds, cancel, threads);
+  out.gs = CheckContinuousLoop(table, truth, ControllerKind::kGainScheduled, out.speeds, cancel,
+                               threads);
   if (Cancelled(cancel)) return NominalLoops{};
   if (table.lq.K.size() != 0) {
     out.lq = CheckContinuousLoop(table, truth, ControllerKind::kLq, out.speeds, cancel, threads);
@@ -454,8 +453,8 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   NominalLoops computed;
   if (given == nullptr || !given->checked || given->speeds != speeds ||
       given->model.modes_per_plane != modes) {
-    computed = CheckNominalLoops(*table, full, cancel, settings.threads,
-                                 reduced ? &*reduced : nullptr);
+    computed =
+        CheckNominalLoops(*table, full, cancel, settings.threads, reduced ? &*reduced : nullptr);
     if (!computed.checked) return false;
     given = &computed;
   }
@@ -510,13 +509,12 @@ std::string DeploymentReport(const GainTable& t) {
   if (vm.reduced) {
     std::string at;
     for (double p : vm.peak_speeds) at += (at.empty() ? "" : ", ") + Fmt("%.6g", p);
-    s << "  verification model: modal, " << vm.modes_per_plane << " modes per plane ("
-      << vm.states << " of the full model's " << vm.full_states
-      << " states; verification.model_modes)\n"
+    s << "  verification model: modal, " << vm.modes_per_plane << " modes per plane (" << vm.states
+      << " of the full model's " << vm.full_states << " states; verification.model_modes)\n"
       << "    measured error against the full model, nominal loops: max Re λ "
       << Fmt("%.3g", vm.gs_max_real_error) << " s⁻¹ (GS), " << Fmt("%.3g", vm.lq_max_real_error)
-      << " s⁻¹ (LQ) over every dense speed; peak |S| " << Fmt("%.3g", vm.gs_peak_error)
-      << " (GS), " << Fmt("%.3g", vm.lq_peak_error) << " (LQ) at p = " << at << " rad/s\n";
+      << " s⁻¹ (LQ) over every dense speed; peak |S| " << Fmt("%.3g", vm.gs_peak_error) << " (GS), "
+      << Fmt("%.3g", vm.lq_peak_error) << " (LQ) at p = " << at << " rad/s\n";
   }
   if (!t.sampled.empty()) {
     const auto line = [&](const char* label, const SampledCheck& c) {

@@ -374,7 +374,8 @@ std::vector<Key> BuildKeys() {
            Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got " + TypeName(v));
          }
          const int r = GetInteger(v, w);
-         if (r < 1) Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got " + std::to_string(r));
+         if (r < 1)
+           Fail(w, "must be an integer ≥ 1, \"auto\" or \"full\", got " + std::to_string(r));
          modes = r;
        },
        [](const JobSpec& job) {

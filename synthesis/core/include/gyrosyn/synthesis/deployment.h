@@ -50,8 +50,7 @@ enum class ControllerKind { kGainScheduled, kLq };
 /// The rule of an explicit r_v (`requested` ≥ 1) for a design with `design_modes` per plane
 /// (1 when the order is still to be searched) on `rotor`: r ≤ r_v ≤ 2n. Empty when it holds,
 /// else the message without a key ("must be an integer in [r, 2n] = [3, 6] …, got 9").
-std::string VerificationModesRule(int requested, const model::RotorModel& rotor,
-                                  int design_modes);
+std::string VerificationModesRule(int requested, const model::RotorModel& rotor, int design_modes);
 
 /// The modes per plane the deployment checks of a design with `design_modes` per plane run on
 /// for `requested` (DeploymentSettings::verification_modes): 0 = the full model. Throws
@@ -108,7 +107,8 @@ MaxSampleTime FindMaxSampleTime(const GainTable& table, const model::LpvPlant& f
 /// Both controllers on the full model of `rotor` with the bearing constants at the nominal
 /// point and the four corners (±ki, ±kx) of the box, at `speeds`. `nominal` (may be null): the
 /// nominal point already computed on the same speeds.
-/// `verification_modes` (0 = full): each corner's model is VerificationPlant of the perturbed rotor.
+/// `verification_modes` (0 = full): each corner's model is VerificationPlant of the perturbed
+/// rotor.
 PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorModel& rotor,
                                     double ki, double kx, const std::vector<double>& speeds,
                                     const std::atomic<bool>* cancel = nullptr,
