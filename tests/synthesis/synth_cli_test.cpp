@@ -131,6 +131,20 @@ TEST(SynthCliTest, SmallSynthesisWritesTheFilesAndVerifyReRunsFromThem) {
   EXPECT_GE(j["gamma"].get<double>(), j["gamma_lower_bound"].get<double>() * (1 - 1e-6));
   EXPECT_LT(j["verification"]["reduced_max_real"].get<double>(), 0.0);
   EXPECT_EQ(j["lq"]["p"], 1042.0);
+  // Where the time went: every stage ≥ 0, the solve's share covers the solver's own seconds,
+  // and the total is their sum; the report prints the same line.
+  const json& st = j["stage_seconds"];
+  double sum = 0.0;
+  for (const char* stage : {"reduction", "solve", "lower_bound", "observers", "lq", "nominal_loops",
+                            "verification", "deployment"}) {
+    ASSERT_TRUE(st.contains(stage)) << stage;
+    EXPECT_GE(st[stage].get<double>(), 0.0) << stage;
+    sum += st[stage].get<double>();
+  }
+  EXPECT_GE(st["solve"].get<double>(), j["solver"]["seconds"].get<double>());
+  EXPECT_GT(st["deployment"].get<double>(), 0.0);  // ISO margins and the bearing box ran
+  EXPECT_NEAR(st["total"].get<double>(), sum, 1e-9 * (1.0 + sum));
+  EXPECT_THAT(r.output, HasSubstr(" s: reduction "));
   const bool full_stable = j["verification"]["full_stable"].get<bool>();
   EXPECT_EQ(full_stable, j["verification"]["full_max_real"].get<double>() < 0.0);
   if (!full_stable) {

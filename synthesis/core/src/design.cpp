@@ -48,6 +48,7 @@ std::string DesignOutcome::Summary() const {
   }
   out << verification.Report();
   out << DeploymentReport(table);
+  out << FormatStageSeconds(table.stage_seconds);
   return out.str();
 }
 
@@ -84,6 +85,15 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   vopts.cancel = options.cancel;
   vopts.threads = settings.synthesis.threads;
   DesignOutcome out;
+  StageSeconds& times = out.table.stage_seconds;
+  auto clock = std::chrono::steady_clock::now();
+  // Seconds since the previous call (or the start): each stage's wall time.
+  auto lap = [&clock] {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - clock).count();
+    clock = now;
+    return s;
+  };
   auto stop = [&out] {
     out.status = Status::Failure(StatusCode::kCancelled, "cancelled");
     return out;
@@ -114,6 +124,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   out.plant = model::ReduceRotor(rotor, settings.reduction.method, r);
   if (cancelled()) return stop();
   out.full = model::FullModel(rotor);
+  times.reduction = lap();
   log("rotor " + out.rotor_spec.name + " (" + out.rotor_spec.source + "), " + out.plant.method +
       " r = " + std::to_string(out.plant.modes_per_plane) + " (" +
       std::to_string(out.plant.states()) + " states), grid " + std::to_string(opts.grid_points) +
@@ -121,6 +132,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
       ToString(opts.gamma_mode) + ", solver " + opts.solver);
 
   if (options.on_lmi) options.on_lmi(BuildGainScheduledLmi(out.plant, opts));
+  lap();  // the export is not a stage of the design
 
   // --- synthesis ---
   SynthesisOptions used = opts;
@@ -149,6 +161,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
     total_iterations = out.synthesis.solver.iterations;
   }
   const SynthesisResult& result = out.synthesis;
+  times.solve = lap();
   if (result.status.code() == StatusCode::kCancelled || cancelled()) return stop();
   if (!result.ok()) {
     const auto& s = result.solver;
@@ -167,9 +180,11 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
         Status::Failure(out.bound.status.code(), "lower bound: " + out.bound.status.message());
     return out;
   }
+  times.lower_bound = lap();
   if (cancelled()) return stop();
   const ObserverSchedule observers =
       DesignObserverSchedule(out.plant, opts.weights, result.speeds, opts.threads);
+  times.observers = lap();
   if (!observers.ok()) {
     out.status =
         Status::Failure(observers.status.code(), "observer: " + observers.status.message());
@@ -177,6 +192,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   }
   if (cancelled()) return stop();
   const ConventionalLq lq = DesignConventionalLq(out.plant, opts.weights, opts.lq_speed);
+  times.lq = lap();
   if (!lq.ok()) {
     out.status = Status::Failure(lq.status.code(), "conventional LQ: " + lq.status.message());
     return out;
@@ -212,6 +228,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
     }
   }
 
+  times.lq += lap();  // the output grid re-designs L: counted with the LQ/observer gains
   // --- verification (always) ---
   if (cancelled()) return stop();
   log("verifying on " +
@@ -238,7 +255,9 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
     poles = nominal.poles();
     vopts.full_poles = &poles;
   }
+  times.nominal_loops = lap();
   out.verification = VerifyGainTable(table, &out.full, vopts);
+  times.verification = lap();
   vopts.full_poles = nullptr;
   if (out.verification.cancelled) return stop();
   table.verification = out.verification.Summary();
@@ -260,6 +279,7 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
   if (!RunDeploymentChecks(deployment, rotor, out.full, &table, options.cancel, &nominal)) {
     return stop();
   }
+  times.deployment = lap();
   out.status = Status::Ok();
   return out;
 }
@@ -436,6 +456,18 @@ DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSetti
   if (!errors.empty()) throw std::invalid_argument(errors.front().ToString());
   if (settings.reduction.automatic_order) return DesignAutomaticOrder(rotor, settings, options);
   return DesignAtOrder(rotor, settings, options);
+}
+
+std::string FormatStageSeconds(const StageSeconds& t) {
+  std::ostringstream out;
+  out << "  time " << Fmt("%.3f", t.total()) << " s: reduction " << Fmt("%.3f", t.reduction)
+      << ", solve " << Fmt("%.3f", t.solve) << ", lower bound " << Fmt("%.3f", t.lower_bound)
+      << ", observers " << Fmt("%.3f", t.observers) << ", LQ " << Fmt("%.3f", t.lq);
+  if (t.nominal_loops > 0.0) out << ", nominal loops " << Fmt("%.3f", t.nominal_loops);
+  out << ", verification " << Fmt("%.3f", t.verification);
+  if (t.deployment > 0.0) out << ", deployment checks " << Fmt("%.3f", t.deployment);
+  out << "\n";
+  return out.str();
 }
 
 std::string FormatOrderSelection(const std::vector<OrderTrial>& trials) {

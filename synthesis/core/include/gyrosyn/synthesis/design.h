@@ -112,6 +112,9 @@ struct DesignOutcome {
 DesignOutcome DesignController(const model::RotorModel& rotor, const DesignSettings& settings,
                                const DesignRunOptions& options = {});
 
+/// "  time T s: reduction …, solve …, …" (one line, wall seconds per stage).
+std::string FormatStageSeconds(const StageSeconds& t);
+
 /// The order search as a text table (one line per order tried).
 std::string FormatOrderSelection(const std::vector<OrderTrial>& trials);
 

@@ -31,6 +31,25 @@ struct SolverSummary {
   int total_iterations = 0;
 };
 
+/// Wall-clock seconds of each stage of one design (DesignController), for the report and
+/// gains.json → stage_seconds: they say what a synthesis spends its time on.
+struct StageSeconds {
+  double reduction = 0.0;     ///< plane reduction and full model assembly
+  double solve = 0.0;         ///< the SDP solve(s), --certify rounds included
+  double lower_bound = 0.0;   ///< pointwise LQR bound on the grid
+  double observers = 0.0;     ///< filter Riccati equations on the grid
+  double lq = 0.0;            ///< fixed-speed LQ baseline
+  /// With the deployment checks: the nominal closed loops at the dense speeds, eigendecomposed
+  /// once for check 3 (full-model poles) and the ISO margins (verification model).
+  double nominal_loops = 0.0;
+  double verification = 0.0;  ///< the dense checks (0)-(3)
+  double deployment = 0.0;    ///< ISO margins, sampled loops, bearing-constant box
+  double total() const {
+    return reduction + solve + lower_bound + observers + lq + nominal_loops + verification +
+           deployment;
+  }
+};
+
 /// What verification found (docs/synthesis.md); filled from VerificationReport::Summary().
 struct VerificationSummary {
   double lmi_min_eig = 0.0;       ///< min over the dense grid of both LMIs' minimum eigenvalue
@@ -124,6 +143,7 @@ struct GainTable {
   SampledDesign sampled;             ///< empty unless a sample time was given
   PerturbationSummary perturbation;  ///< bearing-constant box (checked = false: not run)
   VerificationModelReport verification_model;  ///< what the deployment checks ran on
+  StageSeconds stage_seconds;  ///< where the design's time went (not read back by verify)
 
   int states() const { return plant.states(); }
   int inputs() const { return plant.inputs(); }
