@@ -331,11 +331,19 @@ Eigen::MatrixXd StructuredLmiProblem::BlockValue(int j,
                                                  const Eigen::Ref<const Eigen::VectorXd>& x) const {
   const StructuredBlock& block = blocks_.at(j);
   Eigen::MatrixXd F = block.constant;
+  Eigen::MatrixXd Q;
   for (const StructuredTerm& term : block.terms) {
     Eigen::MatrixXd U = Eigen::MatrixXd::Zero(term.P.cols(), term.R.cols());
     for (const auto& [v, coefficient] : term.vars) U += coefficient * Value(v, x);
-    const Eigen::MatrixXd Q = term.P * U * term.R.transpose();
-    F += Q + Q.transpose();
+    if (term.r_rows.empty()) {
+      Q.noalias() = term.P * U * term.R.transpose();
+    } else {
+      // R selects identity columns: P U Rᵀ is P U placed in the columns r_rows.
+      Q.setZero(block.dim(), block.dim());
+      const Eigen::MatrixXd PU = term.P * U;
+      Q(Eigen::all, term.r_rows) = PU;
+    }
+    F += Q + Q.transpose();  // one rounding per entry pair: F stays exactly symmetric
   }
   return F;
 }
@@ -550,21 +558,78 @@ void StructuredLmiBarrier::ScaledProducts(const StructuredBlock& block, const Ei
 // t = u (K symmetric, K = U + Uᵀ + D with U strictly upper and D diagonal), A[v, w] +=
 // c_v c_w (U + D/2) for every ordered pair v, w ∈ t, which gives H[v, w] = c_v c_w K.
 //
-// Threads: slice τ of T owns the local columns [s·τ/T, s·(τ+1)/T) of every variable of s
-// unknowns, i.e. a fixed set of columns of A, and computes only those kernel columns. Every
-// entry of A is thus summed by one thread, in the order (block, t, u, v, w) whatever T is: the
-// result is the same bit for bit for any thread count.
+// Threads: slice τ of T owns a fixed range of local columns of every variable of s unknowns
+// (SliceBounds), i.e. a fixed set of columns of A, and computes only those kernel columns.
+// Every entry of A is thus summed by one thread, in the order (block, t, u, v, w) whatever T
+// is: the result is the same bit for bit for any thread count.
+const std::vector<int>& StructuredLmiBarrier::SliceBounds(int size, int slices) {
+  if (bounds_slices_ != slices) {
+    // The work of local column c of a size-s variable, over every term pair whose column
+    // variable has s unknowns: its kernel rows (c + 1 when t = u: the upper triangle only,
+    // else s_t), each one kernel evaluation (weight 4: a few fused products) plus one
+    // scatter per variable pair. Equal shares of the prefix sums give the bounds. A function
+    // of the structure and T only, so the same for every call.
+    slice_bounds_.clear();
+    const std::vector<MatrixVariable>& vars = problem_.variables();
+    std::vector<std::pair<int, std::vector<double>>> work;  // size → work per column
+    auto column_work = [&work](int s) -> std::vector<double>& {
+      for (auto& [size, w] : work) {
+        if (size == s) return w;
+      }
+      work.emplace_back(s, std::vector<double>(static_cast<size_t>(s), 0.0));
+      return work.back().second;
+    };
+    for (const MatrixVariable& v : vars) column_work(v.size());
+    for (const StructuredBlock& block : problem_.blocks()) {
+      const size_t nt = block.terms.size();
+      for (size_t t = 0; t < nt; ++t) {
+        const StructuredTerm& tt = block.terms[t];
+        const int st = vars[tt.vars.front().first].size();
+        for (size_t u = t; u < nt; ++u) {
+          const StructuredTerm& tu = block.terms[u];
+          const int su = vars[tu.vars.front().first].size();
+          const double per_row = 4.0 + static_cast<double>(tt.vars.size() * tu.vars.size());
+          std::vector<double>& w = column_work(su);
+          for (int c = 0; c < su; ++c) w[c] += per_row * (t == u ? c + 1 : st);
+        }
+      }
+    }
+    for (const auto& [size, w] : work) {
+      std::vector<int> bounds(static_cast<size_t>(slices) + 1, size);
+      bounds[0] = 0;
+      double total = 0.0;
+      for (double x : w) total += x;
+      double sum = 0.0;
+      int tau = 1;
+      for (int c = 0; c < size && tau < slices; ++c) {
+        sum += w[c];
+        while (tau < slices && sum >= total * tau / slices) bounds[tau++] = c + 1;
+      }
+      slice_bounds_.emplace_back(size, std::move(bounds));
+    }
+    bounds_slices_ = slices;
+  }
+  for (const auto& [s, bounds] : slice_bounds_) {
+    if (s == size) return bounds;
+  }
+  throw std::logic_error("StructuredLmiBarrier::SliceBounds: no variable of size " +
+                         std::to_string(size));
+}
+
 void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
   const std::vector<MatrixVariable>& vars = problem_.variables();
   const std::vector<StructuredBlock>& blocks = problem_.blocks();
   const int m = problem_.num_vars();
   const int slices = std::max(1, threads_);
   accumulator_.resize(m, m);
+  // Made before the tasks start (the cache is not thread-safe); the tasks only read it.
+  std::vector<const std::vector<int>*> bounds(vars.size());
+  for (size_t v = 0; v < vars.size(); ++v) bounds[v] = &SliceBounds(vars[v].size(), slices);
   internal::RunTasks(slices, slices, [&](int slice) {
     // Zero this slice's columns of A.
-    for (const MatrixVariable& w : vars) {
-      const int c0 = w.size() * slice / slices, c1 = w.size() * (slice + 1) / slices;
-      accumulator_.middleCols(w.offset + c0, c1 - c0).setZero();
+    for (size_t v = 0; v < vars.size(); ++v) {
+      const int c0 = (*bounds[v])[slice], c1 = (*bounds[v])[slice + 1];
+      accumulator_.middleCols(vars[v].offset + c0, c1 - c0).setZero();
     }
     Eigen::MatrixXd M1t, M2, N1t, N2, K;
     for (size_t b = 0; b < blocks.size(); ++b) {
@@ -578,8 +643,8 @@ void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
         for (size_t u = t; u < nt; ++u) {
           const StructuredTerm& tu = block.terms[u];
           const MatrixVariable& vu = vars[tu.vars.front().first];
-          const int su = vu.size();
-          const int c0 = su * slice / slices, c1 = su * (slice + 1) / slices;
+          const std::vector<int>& b_u = *bounds[tu.vars.front().first];
+          const int c0 = b_u[slice], c1 = b_u[slice + 1];
           if (c0 >= c1) continue;
           // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;
           // selections R are row gathers.
@@ -657,8 +722,15 @@ void StructuredLmiBarrier::Adjoint(const std::vector<Eigen::MatrixXd>& W,
     const std::vector<StructuredTerm>& terms = blocks[b].terms;
     term_products[b].resize(terms.size());
     for (size_t t = 0; t < terms.size(); ++t) {
-      // tr(W He(P U Rᵀ)) = 2 tr(Rᵀ W P U) for symmetric W: ∂/∂U = 2 Pᵀ W R.
-      term_products[b][t].noalias() = 2.0 * terms[t].P.transpose() * W[b] * terms[t].R;
+      // tr(W He(P U Rᵀ)) = 2 tr(Rᵀ W P U) for symmetric W: ∂/∂U = 2 Pᵀ W R, where W R is
+      // a column gather when R selects identity columns.
+      const StructuredTerm& term = terms[t];
+      if (term.r_rows.empty()) {
+        term_products[b][t].noalias() = 2.0 * term.P.transpose() * W[b] * term.R;
+      } else {
+        const Eigen::MatrixXd WR = W[b](Eigen::all, term.r_rows);
+        term_products[b][t].noalias() = 2.0 * term.P.transpose() * WR;
+      }
     }
   });
   std::vector<Eigen::MatrixXd> G(vars.size());

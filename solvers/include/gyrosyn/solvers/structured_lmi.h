@@ -143,6 +143,9 @@ class StructuredLmiBarrier final : public LmiBarrier {
                       Products* products) const;
   // The Hessian from products_ (every block): H = A + Aᵀ, A accumulated column-parallel.
   void AssembleHessian(Eigen::MatrixXd* hessian);
+  // Slice τ of `slices` owns the local columns [b[τ], b[τ + 1]) of every variable of `size`
+  // unknowns (b = the returned bounds), split so that the slices have equal work.
+  const std::vector<int>& SliceBounds(int size, int slices);
 
   StructuredLmiProblem problem_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // Cholesky of F_j + sI, last Evaluate
@@ -150,6 +153,8 @@ class StructuredLmiBarrier final : public LmiBarrier {
   mutable std::vector<char> inverse_ready_;
   std::vector<Products> products_;  // per block, of the last Evaluate/ScaledHessian
   Eigen::MatrixXd accumulator_;     // Hessian workspace (m × m)
+  int bounds_slices_ = 0;           // the slice count slice_bounds_ was made for
+  std::vector<std::pair<int, std::vector<int>>> slice_bounds_;  // variable size → bounds
 };
 
 }  // namespace gyrosyn::solvers
