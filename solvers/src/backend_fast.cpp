@@ -11,7 +11,10 @@
 //
 // Backend option: "linear_solver" = "auto" | "dense" | "sparse" (NewtonLinearSolver), for the
 // primal-dual Newton matrix and the barrier's Newton systems alike.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 #include "backends.h"
 #include "gyrosyn/solvers/primal_dual.h"
@@ -27,6 +30,16 @@ SdpResult SolveBarrierOnly(LmiBarrier& barrier, const Eigen::VectorXd& c, const 
                            const BarrierSettings& settings) {
   std::unique_ptr<CenteringSolver> centering = MakeNewtonCentering(settings.linear_solver);
   return SolveBarrier(barrier, c, *centering, options, settings);
+}
+
+// The largest of the four DIMACS errors (∞ when one is NaN).
+double WorstDimacsError(const DimacsErrors& e) {
+  double worst = 0.0;
+  for (double x : {e.primal_infeasibility, e.primal_cone, e.dual_infeasibility, e.gap}) {
+    if (std::isnan(x)) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, x);
+  }
+  return worst;
 }
 
 SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
@@ -72,6 +85,21 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
     }
   }
   result.iterations += pd.iterations;
+  // A fallback that ends without an optimum may end farther from it than the primal-dual
+  // method's best iterate (SDPLIB gpp100: its Newton systems are singular near the optimum
+  // too). Then that iterate and its dual matrix are the answer, with their own errors.
+  if (result.status != SdpStatus::kOptimal && result.status != SdpStatus::kCancelled &&
+      result.status != SdpStatus::kInfeasible && result.status != SdpStatus::kUnbounded &&
+      pd.x.size() == barrier.num_vars() && !pd.Z.empty() &&
+      WorstDimacsError(pd.errors) < WorstDimacsError(result.errors)) {
+    const std::string barrier_message = result.message;
+    const int iterations = result.iterations;
+    result = pd;
+    result.status = SdpStatus::kInaccurate;
+    result.iterations = iterations;
+    result.message = pd.message + "; the barrier method ended farther from the optimum (" +
+                     barrier_message + "): the best primal-dual iterate is returned";
+  }
   result.details["method"] = "primal-dual, then barrier";
   result.details["fallback"] = pd.message + "; barrier method used instead";
   result.details["primal_dual_iterations"] = std::to_string(pd.iterations);

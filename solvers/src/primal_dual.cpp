@@ -263,14 +263,43 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   // (near the central path, where the barrier fallback of "fast" starts: with its ⟨X,Y⟩,
   // t = ν/⟨X,Y⟩ makes it almost a barrier centre).
   VectorXd best_x;
+  std::vector<MatrixXd> best_Y;  // the dual iterate that came with best_x
   double best_xy = 0.0, best_x_merit = std::numeric_limits<double>::infinity();
+  // Objective, dual objective, gap and DIMACS errors of (x, Y) into result (x strictly feasible
+  // or not: the errors say it).
+  VectorXd adjoint;
+  double c_norm = 0.0, f0_norm = 0.0;
+  std::vector<MatrixXd> F0;
+  double f_min = 0.0;  // min λ(F(x)) of the last certify
+  auto certify = [&](const VectorXd& x, const std::vector<MatrixXd>& Y) {
+    result.x = x;
+    result.objective = c.dot(x);
+    result.Z = Y;
+    double dual = 0.0, z_min = std::numeric_limits<double>::infinity();
+    f_min = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < nb; ++j) {
+      dual -= F0[j].cwiseProduct(Y[j]).sum();
+      z_min = std::min(z_min, MinEigenvalue(Y[j]));
+      f_min = std::min(f_min, MinEigenvalue(Symmetrised(lmi.BlockValue(j, x))));
+    }
+    result.dual_objective = dual;
+    result.duality_gap = result.objective - dual;
+    lmi.Adjoint(Y, &adjoint);
+    result.errors.primal_infeasibility = (adjoint - c).norm() / (1.0 + c_norm);
+    result.errors.primal_cone = std::max(0.0, -z_min) / (1.0 + c_norm);
+    result.errors.dual_infeasibility = std::max(0.0, -f_min) / (1.0 + f0_norm);
+    result.errors.gap =
+        std::abs(result.objective - dual) / (1.0 + std::abs(result.objective) + std::abs(dual));
+    return f_min > 0.0;
+  };
   auto fail = [&](SdpStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
     result.Z.clear();
     if (best_x.size() == c.size() && strictly_feasible(best_x)) {
-      result.x = best_x;
-      result.objective = c.dot(best_x);
+      // With its dual iterate: the certificate of the best point reached (the caller may
+      // prefer it to a fallback that ends farther from the optimum).
+      certify(best_x, best_Y);
       result.duality_gap = best_xy;
       result.message += " (x = the best strictly feasible iterate)";
     } else {
@@ -287,14 +316,14 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   if (nb == 0 || nu == 0.0) return fail(SdpStatus::kInvalidProblem, "no LMI blocks");
 
   const VectorXd zero = VectorXd::Zero(m);
-  std::vector<MatrixXd> F0(static_cast<size_t>(nb));
+  F0.resize(static_cast<size_t>(nb));
   double f0_norm2 = 0.0;
   for (int j = 0; j < nb; ++j) {
     F0[j] = lmi.BlockValue(j, zero);
     f0_norm2 += F0[j].squaredNorm();
   }
-  const double f0_norm = std::sqrt(f0_norm2);
-  const double c_norm = c.norm();
+  f0_norm = std::sqrt(f0_norm2);
+  c_norm = c.norm();
   // Linear part of every block along d: L_j(d) = F_j(d) − F_j(0).
   // Per-block work runs on lmi.threads() threads; every output is one block's, and every sum
   // over blocks is formed afterwards in block order, so the iterates do not depend on the count.
@@ -353,7 +382,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
   std::vector<MatrixXd> work(static_cast<size_t>(nb)), dX(static_cast<size_t>(nb)),
       Sx(static_cast<size_t>(nb)), Sy(static_cast<size_t>(nb)), DXa(static_cast<size_t>(nb)),
       DYa(static_cast<size_t>(nb));
-  VectorXd adjoint, rhs, dx;
+  VectorXd rhs, dx;
   const double tau = settings.step_fraction;
   const int max_iterations = std::min(settings.max_iterations, options.max_iterations);
   double best_merit = std::numeric_limits<double>::infinity();
@@ -460,6 +489,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
     const double merit = xy / scale + p_inf + d_inf;
     if (p_inf <= settings.feasibility_tolerance && merit < best_x_merit) {
       best_x = x;
+      best_Y = Y;
       best_xy = xy;
       best_x_merit = merit;
     }
@@ -594,25 +624,7 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
 
   // Converged: x must be strictly feasible (F(x) = X + R with R negligible).
   result.iterations = iteration;
-  result.x = x;
-  result.objective = c.dot(x);
-  result.Z = Y;
-  double dual = 0.0, z_min = std::numeric_limits<double>::infinity();
-  double f_min = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < nb; ++j) {
-    dual -= F0[j].cwiseProduct(Y[j]).sum();
-    z_min = std::min(z_min, MinEigenvalue(Y[j]));
-    f_min = std::min(f_min, MinEigenvalue(Symmetrised(lmi.BlockValue(j, x))));
-  }
-  result.dual_objective = dual;
-  result.duality_gap = result.objective - dual;
-  lmi.Adjoint(Y, &adjoint);
-  result.errors.primal_infeasibility = (adjoint - c).norm() / (1.0 + c_norm);
-  result.errors.primal_cone = std::max(0.0, -z_min) / (1.0 + c_norm);
-  result.errors.dual_infeasibility = std::max(0.0, -f_min) / (1.0 + f0_norm);
-  result.errors.gap =
-      std::abs(result.objective - dual) / (1.0 + std::abs(result.objective) + std::abs(dual));
-  if (!strictly_feasible(x) || !(f_min > 0.0)) {
+  if (!certify(x, Y) || !strictly_feasible(x)) {
     std::ostringstream msg;
     msg << "primal-dual: converged but F(x) is not strictly positive definite (λ_min = " << f_min
         << ")";

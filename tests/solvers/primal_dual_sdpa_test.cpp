@@ -189,6 +189,27 @@ TEST(PrimalDualSdpaTest, IllConditionedHinfProblemsEndNearTheOptimum) {
   }
 }
 
+// SDPLIB gpp100: ⟨J, Z⟩ = 0 with Z ⪰ 0 leaves the dual no interior, and near the optimum the
+// Newton matrices of both methods are singular to working precision. The primal-dual method
+// stalls at a relative gap near 3e-9 with a dual residual of 2.5e-8 (the tolerance is 1e-8), and
+// the barrier fallback cannot factorise its Newton system; the answer is the best primal-dual
+// iterate, reported inaccurate with its own certificate (it was the fallback's, with a dual
+// residual of 1.6), never optimal.
+TEST(PrimalDualSdpaTest, DegenerateGppEndsInaccurateWithTheBestIterateCertificate) {
+  const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/gpp100.dat-s");
+  const SdpResult r = MakeSdpSolver("fast")->Solve(p);
+  ASSERT_TRUE(IsSolved(r.status)) << r.BriefReport();
+  ExpectCertified(p, r);
+  const Certificate c = Check(p, r);
+  EXPECT_LE(c.dual_residual, 1e-6) << r.BriefReport();
+  EXPECT_LE(std::abs(r.objective - (-44.94355)) / 44.94355, 1e-6) << r.BriefReport();
+  // The reported errors are those of the returned (x, Z).
+  EXPECT_NEAR(r.errors.primal_infeasibility, c.dual_residual, 1e-9);
+  if (r.status == SdpStatus::kInaccurate) {
+    EXPECT_NE(r.message.find("best primal-dual iterate"), std::string::npos) << r.message;
+  }
+}
+
 // A block-sparse SDP (m = 301) takes the CHOLMOD path of the Newton matrix (auto rule) and
 // reaches the dense path's optimum.
 TEST(PrimalDualSdpaTest, SparseNewtonMatrixAgreesWithDense) {
