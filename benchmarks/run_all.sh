@@ -9,6 +9,7 @@
 # Tables (each also runnable on its own, see the README):
 #   peers.md       whole processes against CSDP, SDPA, DSDP, CVXOPT on OpenBLAS    peers.py
 #   industrial.md  40-state compressor synthesis against the default design          industrial.py
+#   stages.md      where a synthesis spends its time (gains.json stage_seconds)      stages.py
 #   sdplib.md      SDP solvers on SDPLIB (ipopt, newton vs CSDP, SDPA, DSDP)      run_sdplib.sh
 #   sparse_newton.md  newton's CHOLMOD path vs dense and CSDP on sparse chain SDPs sparse_newton_bench
 #   synthesis.md   solvers on the gain-scheduling LMIs, r = 2…6, grids 11/21/41   synthesis_bench
@@ -36,7 +37,7 @@ update_readme() {
     {
       sed -n '1,/<!-- benchmarks:begin -->/p' "$readme"
       echo
-      for f in machine peers sdplib sparse_newton synthesis reduction simulation serve; do
+      for f in machine peers stages industrial sdplib sparse_newton synthesis reduction simulation serve; do
         [ -f "$results/$f.md" ] || continue
         # Demote the tables' headings by two levels so they nest under the README's section.
         sed 's/^# /### /; s/^## /#### /' "$results/$f.md"
@@ -84,11 +85,13 @@ if [ $quick = 1 ]; then
   "$build/benchmarks/sparse_newton_bench" --nodes 100,333 --out "$results/sparse_newton.md"
   python3 "$here/benchmarks/peers.py" --build "$build" --quick --repeat 1 --warmup 0 \
     --timeout 60 --out "$results/peers.md"
+  python3 "$here/benchmarks/stages.py" --build "$build" --repeat 1 --out "$results/stages.md"
 else
   python3 "$here/benchmarks/peers.py" --build "$build" --repeat 2 --warmup 0 --timeout 60 \
     --out "$results/peers.md"
   python3 "$here/benchmarks/industrial.py" --build "$build" --repeat 2 \
     --out "$results/industrial.md"
+  python3 "$here/benchmarks/stages.py" --build "$build" --repeat 3 --out "$results/stages.md"
   "$here/benchmarks/run_sdplib.sh" "$build" --out "$results/sdplib.md"
   "$build/benchmarks/synthesis_bench" --orders 2,3,4,5,6 --grids 11,21,41 --time-limit 600 \
     --out "$results/synthesis.md"
