@@ -88,10 +88,14 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                  {"total_seconds", t.solver.total_seconds},
                  {"total_iterations", t.solver.total_iterations}};
   const StageSeconds& st = t.stage_seconds;
-  j["stage_seconds"] = {{"reduction", st.reduction},         {"solve", st.solve},
-                        {"lower_bound", st.lower_bound},     {"observers", st.observers},
-                        {"lq", st.lq},                       {"nominal_loops", st.nominal_loops},
-                        {"verification", st.verification},   {"deployment", st.deployment},
+  j["stage_seconds"] = {{"reduction", st.reduction},
+                        {"solve", st.solve},
+                        {"lower_bound", st.lower_bound},
+                        {"observers", st.observers},
+                        {"lq", st.lq},
+                        {"nominal_loops", st.nominal_loops},
+                        {"verification", st.verification},
+                        {"deployment", st.deployment},
                         {"total", st.total()}};
   json schedule = json::array();
   for (size_t k = 0; k < t.speeds.size(); ++k) {

@@ -34,11 +34,11 @@ struct SolverSummary {
 /// Wall-clock seconds of each stage of one design (DesignController), for the report and
 /// gains.json → stage_seconds: they say what a synthesis spends its time on.
 struct StageSeconds {
-  double reduction = 0.0;     ///< plane reduction and full model assembly
-  double solve = 0.0;         ///< the SDP solve(s), --certify rounds included
-  double lower_bound = 0.0;   ///< pointwise LQR bound on the grid
-  double observers = 0.0;     ///< filter Riccati equations on the grid
-  double lq = 0.0;            ///< fixed-speed LQ baseline
+  double reduction = 0.0;    ///< plane reduction and full model assembly
+  double solve = 0.0;        ///< the SDP solve(s), --certify rounds included
+  double lower_bound = 0.0;  ///< pointwise LQR bound on the grid
+  double observers = 0.0;    ///< filter Riccati equations on the grid
+  double lq = 0.0;           ///< fixed-speed LQ baseline
   /// With the deployment checks: the nominal closed loops at the dense speeds, eigendecomposed
   /// once for check 3 (full-model poles) and the ISO margins (verification model).
   double nominal_loops = 0.0;
