@@ -1,7 +1,7 @@
 // SDPLIB benchmark (not a test): time, iterations and relative error of every SDP backend.
 //
 //   OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 build/benchmarks/sdplib_bench [problem ...]
-//       [--solvers ipopt,newton,csdp,sdpa,dsdp] [--out benchmarks/results/sdplib.md]
+//       [--solvers fast,ipopt,newton,csdp,sdpa,dsdp] [--out benchmarks/results/sdplib.md]
 //       [--repeat N] [--ipopt-option NAME=VALUE ...] [--verbose]
 //
 // --ipopt-option passes an Ipopt option to the ipopt backend (SdpOptions::backend_options, e.g.
@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
   setenv("OMP_NUM_THREADS", "1", 1);
   setenv("OPENBLAS_NUM_THREADS", "1", 1);
   std::vector<std::string> problems;
-  std::vector<std::string> solvers = {"ipopt", "newton", "csdp", "sdpa", "dsdp"};
+  std::vector<std::string> solvers = {"fast", "ipopt", "newton", "csdp", "sdpa", "dsdp"};
   std::string out_path = std::string(GYROSYN_SOURCE_DIR) + "/benchmarks/results/sdplib.md";
   int repeat = 1;
   bool verbose = false;
@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
       verbose = true;
     } else if (arg == "--help" || arg == "-h" || (!arg.empty() && arg[0] == '-')) {
       std::ostream& out = arg == "--help" || arg == "-h" ? std::cout : std::cerr;
-      out << "usage: sdplib_bench [problem ...] [--solvers ipopt,newton,csdp,sdpa,dsdp] "
+      out << "usage: sdplib_bench [problem ...] [--solvers fast,ipopt,newton,csdp,sdpa,dsdp] "
              "[--out FILE] [--repeat N] [--ipopt-option NAME=VALUE ...] [--verbose]\n"
              "Problems are SDPLIB names in "
           << GYROSYN_SDPLIB_DIR << " (default: control1-7, truss1-4, theta1, mcp100, hinf1-6).\n";
@@ -193,7 +193,8 @@ int main(int argc, char** argv) {
          "child process for csdp/sdpa/dsdp, which includes reading the file); compare cpu, "
          "not wall, when the machine is shared.\n"
          "rel.err = |c'x - opt| / |opt| against SDPLIB's published optimum (hinf values there "
-         "have 3-6 digits only).\n\n"
+         "have 3-6 digits only).\n"
+      << gyrosyn::bench::BlasLine() << "\n\n"
       << table.str() << body;
   try {
     gyrosyn::synthesis::WriteFileAtomic(out_path, doc.str());

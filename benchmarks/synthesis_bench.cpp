@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
         << "`× CSDP` = CSDP time / this solver's time. Command: `synthesis_bench";
   for (int i = 1; i < argc; ++i) table << " " << argv[i];
   table << "`\n\n"
+        << gyrosyn::bench::BlasLine() << "\n\n"
         << "| r | n | grid | vars | blocks | solver | status | γ | rel. diff to CSDP | iterations "
            "| seconds | × CSDP |\n"
         << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
