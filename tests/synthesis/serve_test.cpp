@@ -85,6 +85,8 @@ TEST(ServeTest, DefaultJobGivesTheCliGamma) {
   EXPECT_EQ(g.at("gamma").get<double>(), cli.at("gamma").get<double>());
   EXPECT_EQ(status.at("result").at("gamma").get<double>(), cli.at("gamma").get<double>());
   EXPECT_EQ(g.at("schedule").size(), cli.at("schedule").size());
+  // The result carries the stage timings of the job's gains.json.
+  EXPECT_EQ(status.at("result").at("stage_seconds"), g.at("stage_seconds"));
 
   for (const std::string name :
        {"gains.mat", "gains.csv", "gains.h", "report.md", "job.json", "verification.png"}) {

@@ -460,6 +460,11 @@ TEST_F(WebPageTest, SubmittedThroughTheFormShowsTheGammaOfTheCli) {
   EXPECT_EQ(std::stod(shown), cli_gamma) << "page shows γ = " << shown;
   EXPECT_EQ(browser_->Text("#rotor"), "mbc500");
   EXPECT_EQ(browser_->Text("#solver"), "fast, optimal");
+  // Where the time went, from result.stage_seconds.
+  const std::string stages = browser_->Text("#stages");
+  EXPECT_EQ(stages.rfind("solve ", 0), 0u) << stages;
+  EXPECT_NE(stages.find(" s · checks "), std::string::npos) << stages;
+  EXPECT_NE(stages.find(" s · other "), std::string::npos) << stages;
   // Every artefact is linked; the parameters come from job.json.
   const json links =
       browser_->Eval("[...document.querySelectorAll('#artefact-list a')].map(a => a.textContent)");

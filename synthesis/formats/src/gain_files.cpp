@@ -68,6 +68,18 @@ Eigen::MatrixXd RowMajorRow(const Eigen::MatrixXd& m) {
 
 }  // namespace
 
+nlohmann::json StageSecondsToJson(const StageSeconds& st) {
+  return {{"reduction", st.reduction},
+          {"solve", st.solve},
+          {"lower_bound", st.lower_bound},
+          {"observers", st.observers},
+          {"lq", st.lq},
+          {"nominal_loops", st.nominal_loops},
+          {"verification", st.verification},
+          {"deployment", st.deployment},
+          {"total", st.total()}};
+}
+
 nlohmann::json GainTableToJson(const GainTable& t) {
   json j;
   j["gamma"] = t.gamma;
@@ -87,16 +99,7 @@ nlohmann::json GainTableToJson(const GainTable& t) {
                  {"solves", t.solver.solves},
                  {"total_seconds", t.solver.total_seconds},
                  {"total_iterations", t.solver.total_iterations}};
-  const StageSeconds& st = t.stage_seconds;
-  j["stage_seconds"] = {{"reduction", st.reduction},
-                        {"solve", st.solve},
-                        {"lower_bound", st.lower_bound},
-                        {"observers", st.observers},
-                        {"lq", st.lq},
-                        {"nominal_loops", st.nominal_loops},
-                        {"verification", st.verification},
-                        {"deployment", st.deployment},
-                        {"total", st.total()}};
+  j["stage_seconds"] = StageSecondsToJson(t.stage_seconds);
   json schedule = json::array();
   for (size_t k = 0; k < t.speeds.size(); ++k) {
     schedule.push_back(

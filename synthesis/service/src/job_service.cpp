@@ -21,6 +21,7 @@
 
 #include <toml++/toml.h>
 
+#include "gyrosyn/formats/gain_files.h"
 #include "gyrosyn/formats/json_input.h"
 #include "gyrosyn/formats/markdown.h"
 #include "gyrosyn/formats/output.h"
@@ -244,7 +245,9 @@ json ResultJson(const SynthesisJobOutcome& outcome) {
                 {"iterations", t.solver.iterations}}},
               {"lmi_ok", t.verification.lmi_ok},
               {"reduced_stable", t.verification.reduced_stable},
-              {"full_stable", t.verification.full_stable}};
+              {"full_stable", t.verification.full_stable},
+              // Where the design's time went (gains.json → stage_seconds).
+              {"stage_seconds", StageSecondsToJson(t.stage_seconds)}};
 }
 
 }  // namespace

@@ -108,6 +108,19 @@
   function result(job) {
     return job.result && typeof job.result === 'object' ? job.result : null;
   }
+  /// "solve 0.21 s · checks 0.62 s · other 0.03 s" from result.stage_seconds: the SDP solve,
+  /// the verification and deployment checks, and the rest of the design (reduction, lower
+  /// bound, observers, LQ baseline); '' when the result has none.
+  function stages(job) {
+    const r = result(job);
+    const s = r && r.stage_seconds && typeof r.stage_seconds === 'object' ? r.stage_seconds : null;
+    if (!s || !isNum(s.solve)) return '';
+    const sum = (keys) => keys.reduce((a, k) => a + (isNum(s[k]) ? s[k] : 0), 0);
+    const checks = sum(['nominal_loops', 'verification', 'deployment']);
+    const other = sum(['reduction', 'lower_bound', 'observers', 'lq']);
+    return 'solve ' + short(s.solve, 3) + ' s · checks ' + short(checks, 3) + ' s · other ' +
+      short(other, 3) + ' s';
+  }
   function gap(job) {
     const r = result(job);
     if (!r || !isNum(r.gamma) || !isNum(r.gamma_lower_bound) || r.gamma_lower_bound <= 0) return null;
@@ -483,6 +496,7 @@
           ['solver', [solver.name, solver.status].filter(Boolean).join(', '), 'solver'],
           ['solver iterations', solver.iterations, 'iterations'],
           ['run seconds', short(seconds(job), 4), 'seconds'],
+          ['where the time went', stages(job), 'stages'],
           ['submitted', submitted(job), 'submitted'],
           ['attempts', job.attempts, 'attempts'],
         ])

@@ -22,6 +22,8 @@
 namespace gyrosyn::synthesis {
 
 nlohmann::json GainTableToJson(const GainTable& table);
+/// gains.json → stage_seconds: every stage's wall seconds and their total.
+nlohmann::json StageSecondsToJson(const StageSeconds& stages);
 /// Validates keys, types and shapes; throws std::invalid_argument "SOURCE: key 'K': …".
 GainTable GainTableFromJson(const nlohmann::json& j, const std::string& source);
 /// Reads DIR/gains.json (throws std::invalid_argument naming the file when unreadable/corrupt;
