@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -562,58 +563,49 @@ void StructuredLmiBarrier::ScaledProducts(const StructuredBlock& block, const Ei
 // (SliceBounds), i.e. a fixed set of columns of A, and computes only those kernel columns.
 // Every entry of A is thus summed by one thread, in the order (block, t, u, v, w) whatever T
 // is: the result is the same bit for bit for any thread count.
-const std::vector<int>& StructuredLmiBarrier::SliceBounds(int size, int slices) {
-  if (bounds_slices_ != slices) {
-    // The work of local column c of a size-s variable, over every term pair whose column
-    // variable has s unknowns: its kernel rows (c + 1 when t = u: the upper triangle only,
-    // else s_t), each one kernel evaluation (weight 4: a few fused products) plus one
-    // scatter per variable pair. Equal shares of the prefix sums give the bounds. A function
-    // of the structure and T only, so the same for every call.
-    slice_bounds_.clear();
-    const std::vector<MatrixVariable>& vars = problem_.variables();
-    std::vector<std::pair<int, std::vector<double>>> work;  // size → work per column
-    auto column_work = [&work](int s) -> std::vector<double>& {
-      for (auto& [size, w] : work) {
-        if (size == s) return w;
-      }
-      work.emplace_back(s, std::vector<double>(static_cast<size_t>(s), 0.0));
-      return work.back().second;
-    };
-    for (const MatrixVariable& v : vars) column_work(v.size());
-    for (const StructuredBlock& block : problem_.blocks()) {
-      const size_t nt = block.terms.size();
-      for (size_t t = 0; t < nt; ++t) {
-        const StructuredTerm& tt = block.terms[t];
-        const int st = vars[tt.vars.front().first].size();
-        for (size_t u = t; u < nt; ++u) {
-          const StructuredTerm& tu = block.terms[u];
-          const int su = vars[tu.vars.front().first].size();
-          const double per_row = 4.0 + static_cast<double>(tt.vars.size() * tu.vars.size());
-          std::vector<double>& w = column_work(su);
-          for (int c = 0; c < su; ++c) w[c] += per_row * (t == u ? c + 1 : st);
-        }
+const std::vector<std::vector<int>>& StructuredLmiBarrier::SliceBounds(int slices) {
+  if (bounds_slices_ == slices) return slice_bounds_;
+  // The work of local column c of a variable of s unknowns, over every term pair whose column
+  // variable has s unknowns (the kernel columns are scattered to every variable of that term,
+  // so all variables of one size share their cut): its kernel rows (c + 1 when t = u: the
+  // upper triangle only, else s_t), each one kernel evaluation (weight 4: a few fused
+  // products) plus one scatter per variable pair. Equal shares of the prefix sums give the
+  // bounds. A function of the structure and T only, so the same for every call.
+  const std::vector<MatrixVariable>& vars = problem_.variables();
+  std::map<int, std::vector<double>> work;  // size → work per column
+  for (const MatrixVariable& v : vars) work[v.size()].assign(static_cast<size_t>(v.size()), 0.0);
+  for (const StructuredBlock& block : problem_.blocks()) {
+    const size_t nt = block.terms.size();
+    for (size_t t = 0; t < nt; ++t) {
+      const StructuredTerm& tt = block.terms[t];
+      const int st = vars[tt.vars.front().first].size();
+      for (size_t u = t; u < nt; ++u) {
+        const StructuredTerm& tu = block.terms[u];
+        const int su = vars[tu.vars.front().first].size();
+        const double per_row = 4.0 + static_cast<double>(tt.vars.size() * tu.vars.size());
+        std::vector<double>& w = work[su];
+        for (int c = 0; c < su; ++c) w[c] += per_row * (t == u ? c + 1 : st);
       }
     }
-    for (const auto& [size, w] : work) {
-      std::vector<int> bounds(static_cast<size_t>(slices) + 1, size);
-      bounds[0] = 0;
-      double total = 0.0;
-      for (double x : w) total += x;
-      double sum = 0.0;
-      int tau = 1;
-      for (int c = 0; c < size && tau < slices; ++c) {
-        sum += w[c];
-        while (tau < slices && sum >= total * tau / slices) bounds[tau++] = c + 1;
-      }
-      slice_bounds_.emplace_back(size, std::move(bounds));
+  }
+  std::map<int, std::vector<int>> by_size;
+  for (const auto& [size, w] : work) {
+    std::vector<int>& bounds = by_size[size];
+    bounds.assign(static_cast<size_t>(slices) + 1, size);
+    bounds[0] = 0;
+    double total = 0.0;
+    for (double x : w) total += x;
+    double sum = 0.0;
+    int tau = 1;
+    for (int c = 0; c < size && tau < slices; ++c) {
+      sum += w[c];
+      while (tau < slices && sum >= total * tau / slices) bounds[tau++] = c + 1;
     }
-    bounds_slices_ = slices;
   }
-  for (const auto& [s, bounds] : slice_bounds_) {
-    if (s == size) return bounds;
-  }
-  throw std::logic_error("StructuredLmiBarrier::SliceBounds: no variable of size " +
-                         std::to_string(size));
+  slice_bounds_.clear();
+  for (const MatrixVariable& v : vars) slice_bounds_.push_back(by_size.at(v.size()));
+  bounds_slices_ = slices;
+  return slice_bounds_;
 }
 
 void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
@@ -623,12 +615,11 @@ void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
   const int slices = std::max(1, threads_);
   accumulator_.resize(m, m);
   // Made before the tasks start (the cache is not thread-safe); the tasks only read it.
-  std::vector<const std::vector<int>*> bounds(vars.size());
-  for (size_t v = 0; v < vars.size(); ++v) bounds[v] = &SliceBounds(vars[v].size(), slices);
+  const std::vector<std::vector<int>>& bounds = SliceBounds(slices);
   internal::RunTasks(slices, slices, [&](int slice) {
     // Zero this slice's columns of A.
     for (size_t v = 0; v < vars.size(); ++v) {
-      const int c0 = (*bounds[v])[slice], c1 = (*bounds[v])[slice + 1];
+      const int c0 = bounds[v][slice], c1 = bounds[v][slice + 1];
       accumulator_.middleCols(vars[v].offset + c0, c1 - c0).setZero();
     }
     Eigen::MatrixXd M1t, M2, N1t, N2, K;
@@ -643,7 +634,7 @@ void StructuredLmiBarrier::AssembleHessian(Eigen::MatrixXd* hessian) {
         for (size_t u = t; u < nt; ++u) {
           const StructuredTerm& tu = block.terms[u];
           const MatrixVariable& vu = vars[tu.vars.front().first];
-          const std::vector<int>& b_u = *bounds[tu.vars.front().first];
+          const std::vector<int>& b_u = bounds[tu.vars.front().first];
           const int c0 = b_u[slice], c1 = b_u[slice + 1];
           if (c0 >= c1) continue;
           // M1t = (R_uᵀ S P_t)ᵀ, M2 = R_tᵀ S P_u, N1t = (P_uᵀ S P_t)ᵀ, N2 = R_tᵀ S R_u;

@@ -143,18 +143,18 @@ class StructuredLmiBarrier final : public LmiBarrier {
                       Products* products) const;
   // The Hessian from products_ (every block): H = A + Aᵀ, A accumulated column-parallel.
   void AssembleHessian(Eigen::MatrixXd* hessian);
-  // Slice τ of `slices` owns the local columns [b[τ], b[τ + 1]) of every variable of `size`
-  // unknowns (b = the returned bounds), split so that the slices have equal work.
-  const std::vector<int>& SliceBounds(int size, int slices);
+  // Per variable v, bounds b: slice τ of `slices` owns v's local columns [b[τ], b[τ + 1]),
+  // cut so that the slices have equal work (cached for the last slice count).
+  const std::vector<std::vector<int>>& SliceBounds(int slices);
 
   StructuredLmiProblem problem_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // Cholesky of F_j + sI, last Evaluate
   mutable std::vector<Eigen::MatrixXd> inverses_;     // S_j, formed on demand
   mutable std::vector<char> inverse_ready_;
-  std::vector<Products> products_;  // per block, of the last Evaluate/ScaledHessian
-  Eigen::MatrixXd accumulator_;     // Hessian workspace (m × m)
-  int bounds_slices_ = 0;           // the slice count slice_bounds_ was made for
-  std::vector<std::pair<int, std::vector<int>>> slice_bounds_;  // variable size → bounds
+  std::vector<Products> products_;              // per block, of the last Evaluate/ScaledHessian
+  Eigen::MatrixXd accumulator_;                 // Hessian workspace (m × m)
+  int bounds_slices_ = 0;                       // the slice count slice_bounds_ is for
+  std::vector<std::vector<int>> slice_bounds_;  // per variable (SliceBounds)
 };
 
 }  // namespace gyrosyn::solvers
