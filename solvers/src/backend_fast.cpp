@@ -85,6 +85,7 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
     }
   }
   result.iterations += pd.iterations;
+  bool kept_primal_dual = false;
   // A fallback that ends without an optimum may end farther from it than the primal-dual
   // method's best iterate (SDPLIB gpp100: its Newton systems are singular near the optimum
   // too). Then that iterate and its dual matrix are the answer, with their own errors.
@@ -99,9 +100,12 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
     result.iterations = iterations;
     result.message = pd.message + "; the barrier method ended farther from the optimum (" +
                      barrier_message + "): the best primal-dual iterate is returned";
+    kept_primal_dual = true;
   }
   result.details["method"] = "primal-dual, then barrier";
-  result.details["fallback"] = pd.message + "; barrier method used instead";
+  result.details["fallback"] =
+      pd.message + (kept_primal_dual ? "; barrier method tried, its answer not kept"
+                                     : "; barrier method used instead");
   result.details["primal_dual_iterations"] = std::to_string(pd.iterations);
   result.details["primal_dual_status"] = ToString(pd.status);
   if (pd.details.count("linear_solver")) {
