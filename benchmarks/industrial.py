@@ -26,39 +26,15 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
-import peers  # noqa: E402  (run, blas_of, write_table: as for the peer table)
+import peers  # noqa: E402  (common_args, run, blas_of, write_table: as for the peer table)
 
 
 def main():
-    args = sys.argv[1:]
-    build = os.path.join(ROOT, "build")
-    repeat, timeout = 2, 600.0
-    out_path = os.path.join(ROOT, "benchmarks", "results", "industrial.md")
-    k = 0
-    while k < len(args):
-        a = args[k]
-        if a in ("-h", "--help"):
-            print(__doc__.strip())
-            return 0
-        if a in ("--build", "--repeat", "--timeout", "--out") and k + 1 >= len(args):
-            print(f"industrial.py: {a} needs a value (see --help)", file=sys.stderr)
-            return 2
-        if a == "--build":
-            build = os.path.abspath(args[k + 1])
-        elif a == "--repeat":
-            repeat = max(1, int(args[k + 1]))
-        elif a == "--timeout":
-            timeout = float(args[k + 1])
-        elif a == "--out":
-            out_path = args[k + 1]
-        else:
-            print(f"industrial.py: unknown argument '{a}' (see --help)", file=sys.stderr)
-            return 2
-        k += 2
-    gyrosyn = os.path.join(build, "gyrosyn")
-    if not os.access(gyrosyn, os.X_OK):
-        print(f"industrial.py: {gyrosyn}: not built (cmake --build {build})", file=sys.stderr)
-        return 2
+    parsed = peers.common_args(sys.argv[1:], "industrial.py", __doc__, repeat=2,
+                               timeout=600.0, out_name="industrial.md")
+    if not isinstance(parsed, tuple):
+        return parsed
+    gyrosyn, repeat, timeout, out_path = parsed
     rotor = os.path.join(ROOT, "model", "rotors", "amb_compressor.toml")
     work = tempfile.mkdtemp(prefix="gyrosyn-industrial-")
     try:

@@ -86,6 +86,48 @@ def write_table(text, out_path):
     print(text)
 
 
+def common_args(argv, name, doc, repeat, timeout, out_name):
+    """--build, --repeat, --timeout, --out (and --help) of the single-table synth benchmarks.
+
+    Returns (gyrosyn path, repeat, timeout, out path), or an exit code: 0 after --help, 2 with
+    the reason on stderr for a bad argument or a gyrosyn that is not built.
+    """
+    build = os.path.join(ROOT, "build")
+    out_path = os.path.join(ROOT, "benchmarks", "results", out_name)
+    k = 0
+    while k < len(argv):
+        a = argv[k]
+        if a in ("-h", "--help"):
+            print(doc.strip())
+            return 0
+        if a not in ("--build", "--repeat", "--timeout", "--out"):
+            print(f"{name}: unknown argument '{a}' (see --help)", file=sys.stderr)
+            return 2
+        if k + 1 >= len(argv):
+            print(f"{name}: {a} needs a value (see --help)", file=sys.stderr)
+            return 2
+        value = argv[k + 1]
+        try:
+            if a == "--build":
+                # Absolute: the programs run in a scratch folder.
+                build = os.path.abspath(value)
+            elif a == "--repeat":
+                repeat = max(1, int(value))
+            elif a == "--timeout":
+                timeout = float(value)
+            else:
+                out_path = value
+        except ValueError:
+            print(f"{name}: {a}: not a number: '{value}'", file=sys.stderr)
+            return 2
+        k += 2
+    gyrosyn = os.path.join(build, "gyrosyn")
+    if not os.access(gyrosyn, os.X_OK):
+        print(f"{name}: {gyrosyn}: not built (cmake --build {build})", file=sys.stderr)
+        return 2
+    return gyrosyn, repeat, timeout, out_path
+
+
 def run(cmd, timeout, cwd=None):
     """(cpu s, wall s, peak MiB, exit code, stdout) of one whole process.
 

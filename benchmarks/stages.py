@@ -27,7 +27,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
-import peers  # noqa: E402  (run, blas_of, write_table: as for the peer table)
+import peers  # noqa: E402  (common_args, run, blas_of, write_table: as for the peer table)
 
 STAGES = ["reduction", "solve", "lower_bound", "observers", "lq", "nominal_loops",
           "verification", "deployment"]
@@ -36,39 +36,11 @@ HEADERS = ["reduction", "solve", "lower bound", "observers", "LQ", "nominal loop
 
 
 def main():
-    args = sys.argv[1:]
-    build = os.path.join(ROOT, "build")
-    repeat, timeout = 3, 300.0
-    out_path = os.path.join(ROOT, "benchmarks", "results", "stages.md")
-    k = 0
-    while k < len(args):
-        a = args[k]
-        if a in ("-h", "--help"):
-            print(__doc__.strip())
-            return 0
-        if a in ("--build", "--repeat", "--timeout", "--out") and k + 1 >= len(args):
-            print(f"stages.py: {a} needs a value (see --help)", file=sys.stderr)
-            return 2
-        try:
-            if a == "--build":
-                build = os.path.abspath(args[k + 1])
-            elif a == "--repeat":
-                repeat = max(1, int(args[k + 1]))
-            elif a == "--timeout":
-                timeout = float(args[k + 1])
-            elif a == "--out":
-                out_path = args[k + 1]
-            else:
-                print(f"stages.py: unknown argument '{a}' (see --help)", file=sys.stderr)
-                return 2
-        except ValueError:
-            print(f"stages.py: {a}: not a number: '{args[k + 1]}'", file=sys.stderr)
-            return 2
-        k += 2
-    gyrosyn = os.path.join(build, "gyrosyn")
-    if not os.access(gyrosyn, os.X_OK):
-        print(f"stages.py: {gyrosyn}: not built (cmake --build {build})", file=sys.stderr)
-        return 2
+    parsed = peers.common_args(sys.argv[1:], "stages.py", __doc__, repeat=3,
+                               timeout=300.0, out_name="stages.md")
+    if not isinstance(parsed, tuple):
+        return parsed
+    gyrosyn, repeat, timeout, out_path = parsed
     r6 = ["--modes-per-plane", "6", "--grid", "41"]
     cases = [
         ("default, fast", ["--solver", "fast"]),
