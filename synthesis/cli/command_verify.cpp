@@ -111,6 +111,12 @@ class VerifyCommand : public Command {
                    "auto (the full model up to 200 states, else max(2r, 12)); default: the model "
                    "the file records (verification_model), else auto; the full-model poles are "
                    "always checked");
+    sub.add_option("--full-poles", full_poles_,
+                   "With a reduced verification model, where check 3 computes the full model's "
+                   "poles: grid (every 10th dense speed, the worst speeds and every speed the "
+                   "verification model leaves undecided) or all (every dense speed); default: "
+                   "what the file records, else grid")
+        ->check(CLI::IsMember(FullPolesNames()));
   }
 
   int Run() override {
@@ -148,9 +154,13 @@ class VerifyCommand : public Command {
     std::optional<model::LpvPlant> verification;
     if (modes > 0) verification = VerificationPlant(rotor, modes);
     const model::LpvPlant& truth = verification ? *verification : full;
+    const FullPoles full_poles = !full_poles_.empty()                      ? ParseFullPoles(full_poles_)
+                                 : stored.reduced && stored.full_states != 0 ? ParseFullPoles(
+                                                                                 stored.full_poles)
+                                                                             : FullPoles::kGrid;
     // The nominal loops once, for check 3 and the ISO margins alike.
-    const NominalLoops nominal =
-        CheckNominalLoops(table, full, nullptr, 1, verification ? &*verification : nullptr);
+    const NominalLoops nominal = CheckNominalLoops(
+        table, full, nullptr, 1, verification ? &*verification : nullptr, full_poles);
     const FullModelPoles poles = nominal.poles();
     VerificationOptions vopts;
     vopts.full_poles = &poles;
@@ -163,6 +173,7 @@ class VerifyCommand : public Command {
     deployment.perturb_ki = ki;
     deployment.perturb_kx = kx;
     deployment.verification_modes = requested;
+    deployment.full_poles = full_poles;
     if (sample_time_ > 0.0) {
       deployment.sample_time = sample_time_;
     } else if (!table.sampled.empty()) {
@@ -220,6 +231,7 @@ class VerifyCommand : public Command {
   double sample_time_ = 0.0;
   bool max_sample_time_ = false;
   std::string verification_modes_;  ///< empty: as the file records, else auto
+  std::string full_poles_;          ///< empty: as the file records, else grid
 };
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -159,6 +160,137 @@ TEST_F(VerificationModelTest, ReducedNominalLoopsKeepTheFullPolesAndMeasureTheir
   EXPECT_GT(m.gs_max_real_error, 100.0 * whole.model.gs_max_real_error);
 }
 
+TEST(FullPoles, TheFirstPassTakesEveryStrideThSpeedTheEndsAndTheWorst) {
+  EXPECT_EQ(FullPoleSpeeds(41, 10, {}), (std::vector<size_t>{0, 10, 20, 30, 40}));
+  EXPECT_EQ(FullPoleSpeeds(45, 10, {7, 99, 10}), (std::vector<size_t>{0, 7, 10, 20, 30, 40, 44}));
+  EXPECT_EQ(FullPoleSpeeds(1, 10, {0}), (std::vector<size_t>{0}));
+  EXPECT_TRUE(FullPoleSpeeds(0, 10, {3}).empty());
+}
+
+TEST(FullPoles, UndecidedSpeedsLieNearZeroNearTheWorstOrAreUnknown) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> v = {-5.0, -0.05, nan, -1.02, -3.0, 0.5};
+  std::vector<bool> exact = {true, false, false, false, false, false};
+  // error 0.01, worst exact value −1: undecided at or above −1 − 10·0.01 = −1.1.
+  EXPECT_EQ(UndecidedPoleSpeeds(v, exact, 0.01, -1.0), (std::vector<size_t>{1, 2, 3, 5}));
+  // A worst value above zero: the band around zero alone (−0.1).
+  EXPECT_EQ(UndecidedPoleSpeeds(v, exact, 0.01, 2.0), (std::vector<size_t>{1, 2, 5}));
+  // No error: only what is at or above the worst (or zero), or unknown.
+  EXPECT_EQ(UndecidedPoleSpeeds(v, exact, 0.0, -1.0), (std::vector<size_t>{1, 2, 5}));
+  // A speed already exact is never returned.
+  exact[1] = exact[2] = true;
+  EXPECT_EQ(UndecidedPoleSpeeds(v, exact, 0.01, -1.0), (std::vector<size_t>{3, 5}));
+  EXPECT_EQ(ParseFullPoles("grid"), FullPoles::kGrid);
+  EXPECT_EQ(ToString(ParseFullPoles("all")), "all");
+  EXPECT_THAT(ErrorOf([] { ParseFullPoles("some"); }),
+              HasSubstr("verification.full_poles: must be \"grid\" or \"all\", got 'some'"));
+}
+
+// full_poles = grid on the 40-node compressor (r = 3, 5 grid points: 41 dense speeds, a 12-mode
+// verification model): the full model at the first-pass speeds and wherever the verification
+// model does not decide, the same bits there as with every speed, the verification model's
+// values elsewhere (each far enough below zero and the worst), the same worst value and verdict.
+TEST(FullPolesGrid, ComputesTheFullModelOnlyWhereTheVerificationModelCannotDecide) {
+  const ScopedTempDir out("fullpoles");
+  const std::string rotor_path =
+      std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml";
+  const auto r = RunGyrosyn("fullpoles",
+                            "synth --rotor '" + rotor_path +
+                                "' --modes-per-plane 3 --grid 5 --solver fast --perturb-ki 0 "
+                                "--perturb-kx 0 --out '" + out.path() + "'",
+                            "OMP_NUM_THREADS=1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const GainTable table = ReadGainTable(out.path() + "/gains.json");
+  const model::RotorModel rotor = model::AssembleRotor(model::LoadRotorSpec(rotor_path));
+  const model::LpvPlant full = model::FullModel(rotor);
+  const model::LpvPlant truncated = VerificationPlant(rotor, 12);
+  const NominalLoops all = CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kAll);
+  const NominalLoops grid =
+      CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kGrid);
+  ASSERT_TRUE(all.checked);
+  ASSERT_TRUE(grid.checked);
+  const size_t n = all.speeds.size();
+  ASSERT_EQ(n, 41u);
+  EXPECT_EQ(all.model.full_poles, "all");
+  EXPECT_EQ(all.model.exact_pole_speeds, 41);
+  EXPECT_EQ(grid.model.full_poles, "grid");
+  EXPECT_EQ(grid.model.dense_speeds, 41);
+  ASSERT_EQ(grid.exact.size(), n);
+  for (size_t k : {0, 10, 20, 30, 40}) EXPECT_TRUE(grid.exact[k]) << k;
+  EXPECT_LT(grid.model.exact_pole_speeds, 20) << "grid saved little: the case tests less";
+
+  const double error = std::max(grid.model.gs_max_real_error, grid.model.lq_max_real_error);
+  EXPECT_GT(error, 1e-6);  // a real truncation error
+  EXPECT_LE(grid.model.gs_max_real_error, all.model.gs_max_real_error);
+  EXPECT_LE(grid.model.lq_max_real_error, all.model.lq_max_real_error);
+  auto worst = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+  double gs_worst = -1e300, lq_worst = -1e300;
+  for (size_t k = 0; k < n; ++k) {
+    if (!grid.exact[k]) continue;
+    gs_worst = std::max(gs_worst, grid.full_gs_max_real[k]);
+    lq_worst = std::max(lq_worst, grid.full_lq_max_real[k]);
+  }
+  int computed = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (grid.exact[k]) {
+      ++computed;
+      EXPECT_EQ(grid.full_gs_max_real[k], all.full_gs_max_real[k]) << k;
+      EXPECT_EQ(grid.full_lq_max_real[k], all.full_lq_max_real[k]) << k;
+    } else {
+      EXPECT_EQ(grid.full_gs_max_real[k], grid.gs.per_speed_max_real[k]) << k;
+      EXPECT_EQ(grid.full_lq_max_real[k], grid.lq.per_speed_max_real[k]) << k;
+      EXPECT_LT(grid.full_gs_max_real[k], std::min(0.0, gs_worst) - 10.0 * error) << k;
+      EXPECT_LT(grid.full_lq_max_real[k], std::min(0.0, lq_worst) - 10.0 * error) << k;
+      // and the assumption behind it holds here: the true error is within the band
+      EXPECT_LT(std::abs(all.full_gs_max_real[k] - grid.full_gs_max_real[k]), 10.0 * error) << k;
+    }
+  }
+  EXPECT_EQ(computed, grid.model.exact_pole_speeds);
+  EXPECT_EQ(worst(grid.full_gs_max_real), worst(all.full_gs_max_real));
+  EXPECT_EQ(worst(grid.full_lq_max_real), worst(all.full_lq_max_real));
+
+  const FullModelPoles poles = grid.poles();
+  EXPECT_EQ(poles.exact, grid.exact);
+  EXPECT_EQ(poles.error, error);
+  EXPECT_TRUE(all.poles().exact.empty());
+  VerificationOptions vopts;
+  vopts.full_poles = &poles;
+  const VerificationReport rep = VerifyGainTable(table, &full, vopts);
+  EXPECT_EQ(rep.full_exact_speeds, computed);
+  EXPECT_EQ(rep.full_max_real, worst(all.full_gs_max_real));
+  EXPECT_THAT(rep.Report(), HasSubstr("(full model at " + std::to_string(computed) +
+                                      " of 41 speeds, the verification model elsewhere"));
+  const FullModelPoles every = all.poles();
+  vopts.full_poles = &every;
+  const VerificationReport exact = VerifyGainTable(table, &full, vopts);
+  EXPECT_EQ(exact.full_exact_speeds, 41);
+  EXPECT_EQ(exact.verdict(), rep.verdict());
+  EXPECT_EQ(exact.full_stable, rep.full_stable);
+  EXPECT_THAT(exact.Report(), Not(HasSubstr("(full model at")));
+  // synth said the same, with the grid by default
+  EXPECT_THAT(r.output, HasSubstr("(full model at " + std::to_string(computed) + " of 41 speeds"));
+  EXPECT_THAT(r.output, HasSubstr("at " + std::to_string(computed) +
+                                  " of 41 dense speeds (verification.full_poles = grid)"));
+}
+
+// A verification model too coarse to decide anything (the 3-node rotor at 4 of 6 modes per
+// plane, errors of the size of the margins): grid computes the full model at every speed.
+TEST_F(VerificationModelTest, GridFullPolesFallBackToEverySpeedWhenNothingIsDecided) {
+  const GainTable table = ReadGainTable((Dir() / "gains.json").string());
+  const model::RotorModel rotor = model::AssembleRotor(model::DefaultRotorSpec());
+  const model::LpvPlant full = model::FullModel(rotor);
+  const model::LpvPlant truncated = VerificationPlant(rotor, 4);
+  const NominalLoops all = CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kAll);
+  const NominalLoops grid =
+      CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kGrid);
+  ASSERT_TRUE(grid.checked);
+  EXPECT_EQ(grid.model.exact_pole_speeds, 41);
+  EXPECT_TRUE(grid.poles().exact.empty());
+  EXPECT_EQ(grid.full_gs_max_real, all.full_gs_max_real);
+  EXPECT_EQ(grid.full_lq_max_real, all.full_lq_max_real);
+  EXPECT_EQ(grid.model.gs_max_real_error, all.model.gs_max_real_error);
+}
+
 // RunDeploymentChecks runs the box on the verification model of the settings, and takes given
 // nominal loops only when they were computed on that model.
 TEST_F(VerificationModelTest, DeploymentChecksRunTheBoxOnTheVerificationModel) {
@@ -167,6 +299,7 @@ TEST_F(VerificationModelTest, DeploymentChecksRunTheBoxOnTheVerificationModel) {
   const model::LpvPlant full = model::FullModel(rotor);
   DeploymentSettings settings;
   settings.verification_modes = 4;
+  settings.full_poles = FullPoles::kAll;  // the nominal row compared with the full model's
   GainTable reduced = table, exact = table;
   ASSERT_TRUE(RunDeploymentChecks(settings, rotor, full, &reduced));
   settings.verification_modes = kVerificationModesFull;
@@ -238,6 +371,12 @@ TEST(VerificationModelKey, JobFileAcceptsAutoFullOrAModeCount) {
               HasSubstr("j.toml:2: key 'verification.model_modes'"));
   EXPECT_THAT(ErrorOf([] { ParseJobToml("[verification]\nmodel_modes = 2.5\n", "j.toml"); }),
               HasSubstr("j.toml:2: key 'verification.model_modes'"));
+  EXPECT_EQ(ParseJobToml("", "job.toml").design.deployment.full_poles, FullPoles::kGrid);
+  const JobSpec every = ParseJobToml("[verification]\nfull_poles = \"all\"\n", "job.toml");
+  EXPECT_EQ(every.design.deployment.full_poles, FullPoles::kAll);
+  EXPECT_EQ(ParseJobJson(every.ToJson(), "job.json").design.deployment.full_poles, FullPoles::kAll);
+  EXPECT_THAT(ErrorOf([] { ParseJobToml("[verification]\nfull_poles = \"most\"\n", "j.toml"); }),
+              HasSubstr("j.toml:2: key 'verification.full_poles'"));
 }
 
 TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheModel) {
@@ -263,6 +402,12 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   EXPECT_EQ(vm["full_states"], 24);
   EXPECT_GE(vm["gs_max_real_error"].get<double>(), 0.0);
   EXPECT_EQ(vm["peak_speeds"].front(), 0.0);
+  // full_poles = grid by default; on this 3-node rotor the verification model decides no speed
+  // (its error is of the size of the margins), so every one is the full model's.
+  EXPECT_EQ(vm["full_poles"], "grid");
+  EXPECT_EQ(vm["dense_speeds"], 41);
+  EXPECT_EQ(vm["exact_pole_speeds"], 41);
+  EXPECT_THAT(r.output, HasSubstr("at every dense speed"));
   // check 3 is the full model's whatever the verification model
   EXPECT_NEAR(j["verification"]["full_max_real"].get<double>(),
               stored["verification"]["full_max_real"].get<double>(), 1e-7);
@@ -296,6 +441,16 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
       "vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --json", "OMP_NUM_THREADS=1");
   ASSERT_EQ(as_stored.code, 0) << as_stored.output;
   EXPECT_THAT(as_stored.output, HasSubstr("\"modes_per_plane\": 5"));
+  EXPECT_THAT(as_stored.output, HasSubstr("\"full_poles\": \"grid\""));
+  const auto every = RunGyrosyn(
+      "vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --full-poles all --json",
+      "OMP_NUM_THREADS=1");
+  ASSERT_EQ(every.code, 0) << every.output;
+  EXPECT_THAT(every.output, HasSubstr("\"full_poles\": \"all\""));
+  const auto some = RunGyrosyn(
+      "vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --full-poles some");
+  EXPECT_EQ(some.code, 2) << some.output;
+  EXPECT_THAT(some.output, HasSubstr("--full-poles"));
   // A recorded model that is not one is bad input, named by its key.
   nlohmann::json edited = j;
   edited["verification_model"]["kind"] = "half";
@@ -305,6 +460,13 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
   EXPECT_EQ(bad_kind.code, 2) << bad_kind.output;
   EXPECT_THAT(bad_kind.output,
               HasSubstr("key 'verification_model.kind': must be \"full\" or \"modal\""));
+  edited = j;
+  edited["verification_model"]["full_poles"] = "most";
+  std::ofstream(edited_path) << edited.dump();
+  const auto bad_poles = RunGyrosyn("vmodel_cli", "verify --gains '" + edited_path + "'");
+  EXPECT_EQ(bad_poles.code, 2) << bad_poles.output;
+  EXPECT_THAT(bad_poles.output, HasSubstr("key 'verification_model.full_poles': must be \"grid\" "
+                                          "or \"all\""));
   const auto word = RunGyrosyn("vmodel_cli", "verify --gains '" + (Dir() / "gains.json").string() +
                                                  "' --verification-modes some");
   EXPECT_EQ(word.code, 2) << word.output;

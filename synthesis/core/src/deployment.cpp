@@ -19,10 +19,6 @@ namespace {
 
 bool Cancelled(const std::atomic<bool>* cancel) { return cancel != nullptr && cancel->load(); }
 
-/// A box corner checked on a verification model is reported UNDECIDED when its max Re λ lies
-/// within this many times the model's measured nominal error of zero.
-constexpr double kUndecidedErrorFactor = 10.0;
-
 std::string Fmt(const char* format, double x) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, x);
@@ -332,8 +328,47 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
 }
 
 FullModelPoles NominalLoops::poles() const {
-  if (model.reduced) return {speeds, full_gs_max_real, full_lq_max_real};
-  return {speeds, gs.per_speed_max_real, lq.per_speed_max_real};
+  if (!model.reduced) return {speeds, gs.per_speed_max_real, lq.per_speed_max_real, {}, 0.0};
+  const bool all = std::find(exact.begin(), exact.end(), false) == exact.end();
+  return {speeds, full_gs_max_real, full_lq_max_real, all ? std::vector<bool>{} : exact,
+          std::max(model.gs_max_real_error, model.lq_max_real_error)};
+}
+
+std::vector<std::string> FullPolesNames() { return {"grid", "all"}; }
+
+std::string ToString(FullPoles mode) { return mode == FullPoles::kAll ? "all" : "grid"; }
+
+FullPoles ParseFullPoles(const std::string& name) {
+  if (name == "grid") return FullPoles::kGrid;
+  if (name == "all") return FullPoles::kAll;
+  throw std::invalid_argument("verification.full_poles: must be \"grid\" or \"all\", got '" +
+                              name + "'");
+}
+
+std::vector<size_t> FullPoleSpeeds(size_t count, int stride, const std::vector<size_t>& worst) {
+  std::vector<size_t> at;
+  if (count == 0) return at;
+  const size_t step = static_cast<size_t>(std::max(1, stride));
+  for (size_t k = 0; k < count; k += step) at.push_back(k);
+  at.push_back(count - 1);
+  for (size_t k : worst) {
+    if (k < count) at.push_back(k);
+  }
+  std::sort(at.begin(), at.end());
+  at.erase(std::unique(at.begin(), at.end()), at.end());
+  return at;
+}
+
+std::vector<size_t> UndecidedPoleSpeeds(const std::vector<double>& reduced,
+                                        const std::vector<bool>& exact, double error,
+                                        double worst) {
+  const double below = std::min(0.0, worst) - kUndecidedErrorFactor * error;
+  std::vector<size_t> at;
+  for (size_t k = 0; k < reduced.size(); ++k) {
+    if (k < exact.size() && exact[k]) continue;
+    if (std::isnan(reduced[k]) || !(reduced[k] < below)) at.push_back(k);
+  }
+  return at;
 }
 
 namespace {
@@ -344,10 +379,11 @@ double PeakDifference(double a, double b) {
   return std::abs(a - b);
 }
 
-// The verification model's measured error (NominalLoops::model) and the full model's poles.
+// The verification model's measured error (NominalLoops::model) and the full model's poles:
+// at every dense speed (kAll), or at FullPoleSpeeds and then UndecidedPoleSpeeds (kGrid).
 bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& full,
-                              const model::LpvPlant& verification, const std::atomic<bool>* cancel,
-                              int threads, NominalLoops* out) {
+                              const model::LpvPlant& verification, FullPoles full_poles,
+                              const std::atomic<bool>* cancel, int threads, NominalLoops* out) {
   const std::vector<double>& speeds = out->speeds;
   const bool have_lq = table.lq.K.size() != 0;
   VerificationModelReport& m = out->model;
@@ -355,28 +391,80 @@ bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& ful
   m.modes_per_plane = verification.modes_per_plane;
   m.states = verification.states();
   m.full_states = full.states();
-  // The full model's closed-loop eigenvalues at every dense speed, eigenvalues only (no Schur
-  // vectors, no eigenvectors, no sensitivity): check 3 stays exact.
-  out->full_gs_max_real.assign(speeds.size(), 0.0);
-  if (have_lq) out->full_lq_max_real.assign(speeds.size(), 0.0);
-  internal::ParallelFor(threads, speeds.size(), cancel, [&](size_t k) {
-    Eigen::MatrixXd K;
-    out->full_gs_max_real[k] = model::MaxRealPart(
-        ContinuousLoopMatrix(table, full, ControllerKind::kGainScheduled, speeds[k], &K));
-    if (have_lq) {
-      out->full_lq_max_real[k] =
-          model::MaxRealPart(ContinuousLoopMatrix(table, full, ControllerKind::kLq, speeds[k], &K));
-    }
-  });
-  if (Cancelled(cancel)) return false;
+  m.full_poles = ToString(full_poles);
+  m.dense_speeds = static_cast<int>(speeds.size());
+  // The full model's closed-loop eigenvalues, eigenvalues only (no Schur vectors, no
+  // eigenvectors, no sensitivity), at the speeds `at`; the verification model's values stand
+  // at the others until computed.
+  out->full_gs_max_real = out->gs.per_speed_max_real;
+  if (have_lq) out->full_lq_max_real = out->lq.per_speed_max_real;
+  out->exact.assign(speeds.size(), false);
+  auto compute = [&](const std::vector<size_t>& at) {
+    internal::ParallelFor(threads, at.size(), cancel, [&](size_t i) {
+      const size_t k = at[i];
+      Eigen::MatrixXd K;
+      out->full_gs_max_real[k] = model::MaxRealPart(
+          ContinuousLoopMatrix(table, full, ControllerKind::kGainScheduled, speeds[k], &K));
+      if (have_lq) {
+        out->full_lq_max_real[k] = model::MaxRealPart(
+            ContinuousLoopMatrix(table, full, ControllerKind::kLq, speeds[k], &K));
+      }
+    });
+    for (size_t k : at) out->exact[k] = true;
+    return !Cancelled(cancel);
+  };
   auto max_error = [&](const std::vector<double>& reduced, const std::vector<double>& exact) {
     double e = 0.0;
     for (size_t k = 0; k < exact.size(); ++k) {
-      if (std::isnan(reduced[k])) continue;  // QR failure there: no reduced value to compare
+      if (!out->exact[k] || std::isnan(reduced[k])) continue;  // nothing to compare there
       e = std::max(e, std::abs(reduced[k] - exact[k]));
     }
     return e;
   };
+  auto argmax = [](const std::vector<double>& v) {
+    size_t best = 0;
+    for (size_t k = 1; k < v.size(); ++k) {
+      if (v[k] > v[best] || std::isnan(v[best])) best = k;
+    }
+    return best;
+  };
+  if (full_poles == FullPoles::kAll) {
+    std::vector<size_t> all(speeds.size());
+    for (size_t k = 0; k < all.size(); ++k) all[k] = k;
+    if (!compute(all)) return false;
+  } else {
+    std::vector<size_t> worst = {argmax(out->gs.per_speed_max_real)};
+    if (have_lq) worst.push_back(argmax(out->lq.per_speed_max_real));
+    if (!compute(FullPoleSpeeds(speeds.size(), kFullPolesStride, worst))) return false;
+    // Where the verification model decides neither stability nor the worst value, given its
+    // error measured so far, the full model decides; again while the error grows (each round
+    // adds a speed or stops). Both controllers are computed at every such speed.
+    for (;;) {
+      auto exact_max = [&](const std::vector<double>& v) {
+        double w = -std::numeric_limits<double>::infinity();
+        for (size_t k = 0; k < v.size(); ++k) {
+          if (out->exact[k] && !std::isnan(v[k])) w = std::max(w, v[k]);
+        }
+        return w;
+      };
+      const double error =
+          std::max(max_error(out->gs.per_speed_max_real, out->full_gs_max_real),
+                   have_lq ? max_error(out->lq.per_speed_max_real, out->full_lq_max_real) : 0.0);
+      std::vector<size_t> undecided = UndecidedPoleSpeeds(
+          out->gs.per_speed_max_real, out->exact, error, exact_max(out->full_gs_max_real));
+      if (have_lq) {
+        for (size_t k : UndecidedPoleSpeeds(out->lq.per_speed_max_real, out->exact, error,
+                                            exact_max(out->full_lq_max_real))) {
+          undecided.push_back(k);
+        }
+        std::sort(undecided.begin(), undecided.end());
+        undecided.erase(std::unique(undecided.begin(), undecided.end()), undecided.end());
+      }
+      if (undecided.empty()) break;
+      if (!compute(undecided)) return false;
+    }
+  }
+  m.exact_pole_speeds = static_cast<int>(std::count(out->exact.begin(), out->exact.end(), true));
   m.gs_max_real_error = max_error(out->gs.per_speed_max_real, out->full_gs_max_real);
   if (have_lq) m.lq_max_real_error = max_error(out->lq.per_speed_max_real, out->full_lq_max_real);
   // Sensitivity peaks of the full model where they matter most: both ends of the range and the
@@ -419,7 +507,7 @@ bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& ful
 
 NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
                                const std::atomic<bool>* cancel, int threads,
-                               const model::LpvPlant* verification) {
+                               const model::LpvPlant* verification, FullPoles full_poles) {
   NominalLoops out;
   out.speeds = DenseVerificationSpeeds(table.plant.pmax, table.options.grid_points);
   const model::LpvPlant& truth = verification != nullptr ? *verification : full;
@@ -432,7 +520,7 @@ NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& fu
   }
   out.model.states = out.model.full_states = full.states();
   if (verification != nullptr &&
-      !MeasureVerificationModel(table, full, *verification, cancel, threads, &out)) {
+      !MeasureVerificationModel(table, full, *verification, full_poles, cancel, threads, &out)) {
     return NominalLoops{};
   }
   out.checked = true;
@@ -453,8 +541,8 @@ bool RunDeploymentChecks(const DeploymentSettings& settings, const model::RotorM
   NominalLoops computed;
   if (given == nullptr || !given->checked || given->speeds != speeds ||
       given->model.modes_per_plane != modes) {
-    computed =
-        CheckNominalLoops(*table, full, cancel, settings.threads, reduced ? &*reduced : nullptr);
+    computed = CheckNominalLoops(*table, full, cancel, settings.threads,
+                                 reduced ? &*reduced : nullptr, settings.full_poles);
     if (!computed.checked) return false;
     given = &computed;
   }
@@ -513,7 +601,12 @@ std::string DeploymentReport(const GainTable& t) {
       << " of the full model's " << vm.full_states << " states; verification.model_modes)\n"
       << "    measured error against the full model, nominal loops: max Re λ "
       << Fmt("%.3g", vm.gs_max_real_error) << " s⁻¹ (GS), " << Fmt("%.3g", vm.lq_max_real_error)
-      << " s⁻¹ (LQ) over every dense speed; peak |S| " << Fmt("%.3g", vm.gs_peak_error) << " (GS), "
+      << " s⁻¹ (LQ) at "
+      << (vm.exact_pole_speeds == vm.dense_speeds
+              ? std::string("every dense speed")
+              : std::to_string(vm.exact_pole_speeds) + " of " + std::to_string(vm.dense_speeds) +
+                    " dense speeds (verification.full_poles = grid)")
+      << "; peak |S| " << Fmt("%.3g", vm.gs_peak_error) << " (GS), "
       << Fmt("%.3g", vm.lq_peak_error) << " (LQ) at p = " << at << " rad/s\n";
   }
   if (!t.sampled.empty()) {

@@ -247,10 +247,16 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
       log("verification model: modal, " + std::to_string(verification_modes) +
           " modes per plane (" + std::to_string(verification->states()) + " of the full model's " +
           std::to_string(out.full.states()) +
-          " states) for the deployment checks; full-model poles at every speed");
+          " states) for the deployment checks; full-model poles at " +
+          (settings.deployment.full_poles == FullPoles::kAll
+               ? std::string("every speed")
+               : std::string("every ") + std::to_string(kFullPolesStride) +
+                     "th speed, the worst speeds and wherever the verification model is "
+                     "undecided"));
     }
     nominal = CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads,
-                                verification ? &*verification : nullptr);
+                                verification ? &*verification : nullptr,
+                                settings.deployment.full_poles);
     if (!nominal.checked) return stop();
     poles = nominal.poles();
     vopts.full_poles = &poles;

@@ -185,6 +185,7 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
   const bool shared = vopts.full_poles != nullptr && vopts.full_poles->speeds == speeds &&
                       vopts.full_poles->gs_max_real.size() == speeds.size();
   const bool shared_lq = shared && vopts.full_poles->lq_max_real.size() == speeds.size();
+  const bool partial = shared && vopts.full_poles->exact.size() == speeds.size();
   // Every speed alone (shared among vopts.threads threads), combined below in speed order.
   std::vector<SpeedVerification> points(speeds.size());
   internal::ParallelFor(vopts.threads, speeds.size(), vopts.cancel, [&](size_t k) {
@@ -231,6 +232,12 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
     }
     rep.points.push_back(pt);
   }
+  if (full != nullptr) {
+    rep.full_exact_speeds = static_cast<int>(
+        partial ? std::count(vopts.full_poles->exact.begin(), vopts.full_poles->exact.end(), true)
+                : static_cast<long>(speeds.size()));
+    if (partial) rep.full_poles_error = vopts.full_poles->error;
+  }
   rep.reduced_stable = rep.reduced_unstable_speeds.empty();
   rep.full_stable = rep.full_checked && rep.full_unstable_speeds.empty();
   rep.lq_full_stable = rep.lq_checked && rep.lq_unstable_speeds.empty();
@@ -271,6 +278,12 @@ std::string VerificationReport::Report() const {
   } else {
     s << "  (3) full model, GS          max Re = " << Sci(full_max_real) << " 1/s"
       << (full_stable ? "  stable" : "  UNSTABLE") << "\n";
+    if (full_exact_speeds < static_cast<int>(points.size())) {
+      s << "      (full model at " << full_exact_speeds << " of " << points.size()
+        << " speeds, the verification model elsewhere: measured error " << Sci(full_poles_error)
+        << " 1/s there; every other speed lies more than 10 times that below zero and below the "
+           "worst)\n";
+    }
     if (lq_checked) {
       s << "      full model, LQ          max Re = " << Sci(lq_full_max_real) << " 1/s"
         << (lq_full_stable ? "  stable" : "  UNSTABLE") << "\n";

@@ -156,6 +156,9 @@ void AddDeploymentJson(const GainTable& t, json* gains) {
       model["gs_peak_error"] = vm.gs_peak_error;
       model["lq_peak_error"] = vm.lq_peak_error;
       model["peak_speeds"] = vm.peak_speeds;
+      model["full_poles"] = vm.full_poles;
+      model["exact_pole_speeds"] = vm.exact_pole_speeds;
+      model["dense_speeds"] = vm.dense_speeds;
     }
     (*gains)["verification_model"] = model;
   }
@@ -163,8 +166,9 @@ void AddDeploymentJson(const GainTable& t, json* gains) {
 
 namespace {
 
-// verification_model.{kind, modes_per_plane, states, full_states}: the model the checks ran on
-// (the errors are recomputed by verify, not read).
+// verification_model.{kind, modes_per_plane, states, full_states, full_poles}: the model the
+// checks ran on and where check 3 used the full model (the errors are recomputed by verify, not
+// read).
 void ReadVerificationModel(const json& j, const std::string& source, GainTable* t) {
   if (!j.contains("verification_model")) return;
   const json& vm = j["verification_model"];
@@ -189,6 +193,16 @@ void ReadVerificationModel(const json& j, const std::string& source, GainTable* 
   m.states = integer("states", 1);
   m.full_states = integer("full_states", 1);
   if (m.reduced) m.modes_per_plane = integer("modes_per_plane", 1);
+  // Written since check 3 may sample the full model (absent in older files: every speed).
+  if (m.reduced && vm.contains("full_poles")) {
+    if (!vm["full_poles"].is_string() ||
+        (vm["full_poles"] != "grid" && vm["full_poles"] != "all")) {
+      throw std::invalid_argument(source +
+                                  ": key 'verification_model.full_poles': must be \"grid\" or "
+                                  "\"all\"");
+    }
+    m.full_poles = vm["full_poles"].get<std::string>();
+  }
 }
 
 }  // namespace

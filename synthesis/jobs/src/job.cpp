@@ -384,6 +384,16 @@ std::vector<Key> BuildKeys() {
          if (modes == synthesis::kVerificationModesFull) return json("full");
          return json(modes);
        }});
+  keys.push_back(NameKey(
+      "verification.full_poles", "--full-poles",
+      "With a reduced verification model, where check 3 computes the full model's poles: every "
+      "10th dense speed, the worst speeds and every speed the verification model leaves "
+      "undecided (grid, default), or every dense speed (all)",
+      synthesis::FullPolesNames,
+      [](J job, const std::string& s) {
+        job->design.deployment.full_poles = synthesis::ParseFullPoles(s);
+      },
+      [](const JobSpec& job) { return synthesis::ToString(job.design.deployment.full_poles); }));
   keys.push_back(NumberKey("simulation.acceleration", "--accel",
                            "Run-up acceleration α, rad/s² (> 0, default 26.1)",
                            [](J job) -> double& { return job->simulation.acceleration; }));

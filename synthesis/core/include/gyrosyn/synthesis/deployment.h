@@ -27,6 +27,27 @@ constexpr int kVerificationModesAuto = -1;
 constexpr int kVerificationModesFull = 0;
 constexpr int kAutoFullModelStates = 200;
 
+/// Where check 3 (the full model's closed-loop poles) is evaluated when the deployment checks
+/// run on a reduced verification model (job key verification.full_poles; without a verification
+/// model every dense speed is exact anyway, from the nominal loops):
+/// - kAll: the full model at every dense speed;
+/// - kGrid: the full model at every kFullPolesStride-th dense speed (the synthesis grid's
+///   spacing, both ends included), at the verification model's worst speeds, and wherever the
+///   verification model's max Re λ lies within kUndecidedErrorFactor times the measured error of
+///   zero or of the worst full-model value (or is unknown), until no such speed is left;
+///   elsewhere the verification model's value, whose error measured at the exact speeds is
+///   reported. The verdict and the worst max Re λ are then the full model's unless the error
+///   between the exact speeds exceeds ten times the error measured at them.
+enum class FullPoles { kGrid, kAll };
+constexpr int kFullPolesStride = 10;
+/// A verification-model figure within this many times the model's measured error of zero does
+/// not decide a verdict: a box corner is then reported UNDECIDED, a check-3 speed is computed on
+/// the full model.
+constexpr double kUndecidedErrorFactor = 10.0;
+std::vector<std::string> FullPolesNames();             ///< {"grid", "all"}
+std::string ToString(FullPoles mode);                  ///< "grid" / "all"
+FullPoles ParseFullPoles(const std::string& name);     ///< throws std::invalid_argument
+
 /// Job keys synthesis.sample_time, verification.perturb_ki, verification.perturb_kx,
 /// verification.model_modes.
 struct DeploymentSettings {
@@ -38,6 +59,8 @@ struct DeploymentSettings {
   /// against the rotor by VerificationModes). The full-model poles of verification check 3 are
   /// always computed on the full model.
   int verification_modes = kVerificationModesAuto;
+  /// Where check 3 evaluates the full model when verification_modes gives a reduced model.
+  FullPoles full_poles = FullPoles::kGrid;
   /// Run control, not a job key of its own: the speeds of every check are shared among this
   /// many threads (synthesis.threads); each speed is computed alone and the results are
   /// combined in speed order, so every figure is the same for any count.
@@ -121,20 +144,37 @@ PerturbationSummary CheckBearingBox(const GainTable& table, const model::RotorMo
 /// checked = false when cancelled.
 ///
 /// With a verification model (`verification` not null): gs/lq (ISO margins) come from it; the
-/// full model's closed-loop eigenvalues are still computed at every dense speed (eigenvalues
-/// only, into full_gs/lq_max_real: poles() returns those), and its sensitivity peaks at
-/// model.peak_speeds, which gives the verification model's measured error in `model`.
+/// full model's closed-loop eigenvalues (eigenvalues only) are computed at every dense speed
+/// (`full_poles` = kAll) or at the speeds FullPoleSpeeds picks (kGrid), into
+/// full_gs/lq_max_real, with the verification model's values at the other speeds (poles()
+/// returns those, `exact` says which are the full model's); and the full model's sensitivity
+/// peaks at model.peak_speeds. Their differences at the exact speeds are the verification
+/// model's measured error in `model`.
 struct NominalLoops {
   bool checked = false;
   std::vector<double> speeds;
   ContinuousCheck gs, lq;
   VerificationModelReport model;
   std::vector<double> full_gs_max_real, full_lq_max_real;  ///< per speed (reduced model only)
+  std::vector<bool> exact;  ///< per speed: full_*_max_real is the full model's (reduced only)
   FullModelPoles poles() const;
 };
 NominalLoops CheckNominalLoops(const GainTable& table, const model::LpvPlant& full,
                                const std::atomic<bool>* cancel = nullptr, int threads = 1,
-                               const model::LpvPlant* verification = nullptr);
+                               const model::LpvPlant* verification = nullptr,
+                               FullPoles full_poles = FullPoles::kAll);
+
+/// kGrid's first pass: the dense-speed indices where the full model is evaluated before its
+/// error is known: every `stride`-th of `count` speeds, the last one, and `worst` (indices of
+/// the verification model's worst speeds; out-of-range entries ignored); sorted, unique.
+std::vector<size_t> FullPoleSpeeds(size_t count, int stride, const std::vector<size_t>& worst);
+/// kGrid's second pass: the indices not yet exact (`exact`) where `reduced` (the verification
+/// model's max Re λ per speed, NaN where unknown) decides neither stability nor the worst
+/// value: NaN, or reduced[k] ≥ min(0, worst) − kUndecidedErrorFactor·error, `worst` being the
+/// largest full-model value found so far.
+std::vector<size_t> UndecidedPoleSpeeds(const std::vector<double>& reduced,
+                                        const std::vector<bool>& exact, double error,
+                                        double worst);
 
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
 /// perturbation, verification_model), on the dense verification speeds and on the verification

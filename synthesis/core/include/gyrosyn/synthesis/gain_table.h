@@ -112,9 +112,14 @@ struct VerificationModelReport {
   int modes_per_plane = 0;  ///< of the verification model (0 when not reduced)
   int states = 0;           ///< plant states of the model the checks ran on
   int full_states = 0;      ///< plant states of the full model (0: no checks run or recorded)
-  /// max over the dense speeds of |max Re λ(verification model) − max Re λ(full model)|, s⁻¹,
-  /// of the nominal GS and LQ loops (both are computed at every dense speed).
+  /// max over the speeds where both were computed of |max Re λ(verification model) − max Re
+  /// λ(full model)|, s⁻¹, of the nominal GS and LQ loops.
   double gs_max_real_error = 0.0, lq_max_real_error = 0.0;
+  /// "all": check 3's full-model poles at every dense speed; "grid": at `exact_pole_speeds` of
+  /// them (FullPoles in deployment.h), the verification model's elsewhere.
+  std::string full_poles = "all";
+  int exact_pole_speeds = 0;  ///< dense speeds with the full model's poles (reduced only)
+  int dense_speeds = 0;       ///< dense speeds in all (reduced only)
   /// max over `peak_speeds` of |peak |S|(verification model) − peak |S|(full model)|.
   double gs_peak_error = 0.0, lq_peak_error = 0.0;
   /// rad/s: 0, p_max and the speeds of the worst nominal peaks on the verification model.

@@ -28,6 +28,10 @@ namespace gyrosyn::synthesis {
 /// Max Re of the full-model closed-loop eigenvalues per speed, GS and LQ (lq empty: none).
 struct FullModelPoles {
   std::vector<double> speeds, gs_max_real, lq_max_real;
+  /// Per speed: the values are the full model's (empty: all are). Elsewhere they are a
+  /// verification model's (deployment.h, FullPoles::kGrid) and `error` is its measured error.
+  std::vector<bool> exact;
+  double error = 0.0;
 };
 
 struct VerificationOptions {
@@ -90,6 +94,11 @@ struct VerificationReport {
   bool full_stable = false;
   bool lq_checked = false;
   bool lq_full_stable = false;
+  /// Dense speeds whose check-3 values are the full model's own: all of them unless
+  /// VerificationOptions::full_poles came from a verification model at some speeds
+  /// (FullModelPoles::exact), whose measured error is full_poles_error.
+  int full_exact_speeds = 0;
+  double full_poles_error = 0.0;
   std::vector<double> lmi_violation_speeds;
   std::vector<double> reduced_unstable_speeds;
   std::vector<double> full_unstable_speeds;
