@@ -214,8 +214,10 @@ Eigenpairs DenseEigenpairs(const RotorModel& rotor, const SecondOrder& so, doubl
   return out;
 }
 
+// Arnoldi on the shift-inverted operator. Sets *converged (false: the eigenpairs are not
+// returned; the caller may fall back to the dense solve).
 Eigenpairs SparseEigenpairs(const RotorModel& rotor, const SecondOrder& so, double p, double sigma,
-                            int nev) {
+                            int nev, bool* converged) {
   ShiftInvertOperator op(so, p, sigma);
   if (!op.ok()) {
     throw std::runtime_error(rotor.spec.source + ": modes at p = " + std::to_string(p) +
@@ -227,10 +229,8 @@ Eigenpairs SparseEigenpairs(const RotorModel& rotor, const SecondOrder& so, doub
   Spectra::GenEigsSolver<ShiftInvertOperator> solver(op, nev, ncv);
   solver.init();
   solver.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12, Spectra::SortRule::LargestMagn);
-  if (solver.info() != Spectra::CompInfo::Successful) {
-    throw std::runtime_error(rotor.spec.source + ": Arnoldi eigensolver did not converge at p = " +
-                             std::to_string(p) + " rad/s (" + std::to_string(nev) + " modes)");
-  }
+  *converged = solver.info() == Spectra::CompInfo::Successful;
+  if (!*converged) return {};
   const Eigen::VectorXcd mu = solver.eigenvalues();
   const Eigen::MatrixXcd vec = solver.eigenvectors();
   Eigenpairs out;
@@ -375,8 +375,24 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
   std::vector<Planes> parts{Planes::kBoth};
   if (PlanesDecouple(rotor, p)) parts = {Planes::kHorizontal, Planes::kVertical};
   auto solve = [&](const SecondOrder& so, bool dense, int nev) {
-    Eigenpairs e =
-        dense ? DenseEigenpairs(rotor, so, p, sigma) : SparseEigenpairs(rotor, so, p, sigma, nev);
+    bool converged = true;
+    Eigenpairs e = dense ? DenseEigenpairs(rotor, so, p, sigma)
+                         : SparseEigenpairs(rotor, so, p, sigma, nev, &converged);
+    if (!converged) {
+      // Arnoldi can stall on clustered spectra (an undamped rotor: every pair exactly ±iω); the
+      // dense solve gives every mode where it is affordable.
+      if (rotor.nodes > kDenseModalNodes || options.solver != ModalSolver::kAuto) {
+        throw std::runtime_error(rotor.spec.source +
+                                 ": Arnoldi eigensolver did not converge at p = " +
+                                 std::to_string(p) + " rad/s (" + std::to_string(nev) +
+                                 " modes)" +
+                                 (rotor.nodes > kDenseModalNodes
+                                      ? std::string("; the model is too large for the dense "
+                                                    "solve")
+                                      : std::string()));
+      }
+      e = DenseEigenpairs(rotor, so, p, sigma);
+    }
     if (so.planes == Planes::kBoth) return e;
     Eigenpairs full;
     full.values = e.values;

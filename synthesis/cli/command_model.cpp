@@ -23,6 +23,7 @@
 #include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/model/modal_analysis.h"
 #include "gyrosyn/model/rotor.h"
+#include "gyrosyn/model/state_space.h"
 #include "gyrosyn/sweep/sweep.h"
 
 namespace gyrosyn::cli {
@@ -34,10 +35,13 @@ constexpr int kMaxPoleStates = 4000;
 constexpr int kMaxSpeeds = 100001;
 constexpr int kMaxListedModes = 10000;
 
+// The poles by LAPACK DGEEV with balancing (model::Eigenvalues), as every check computes them:
+// unbalanced, the QR algorithm on a fine mesh's full model (entries spanning decades) put the
+// top flexible modes in the right half-plane (Re +7300 s⁻¹ at 891 krad/s on a 157-node rotor
+// whose true poles there have Re ≈ −2700).
 std::vector<std::complex<double>> SortedPoles(const Eigen::MatrixXd& A) {
-  Eigen::EigenSolver<Eigen::MatrixXd> eig(A, false);
-  std::vector<std::complex<double>> poles(eig.eigenvalues().data(),
-                                          eig.eigenvalues().data() + eig.eigenvalues().size());
+  const Eigen::VectorXcd eig = model::Eigenvalues(A);
+  std::vector<std::complex<double>> poles(eig.data(), eig.data() + eig.size());
   std::sort(poles.begin(), poles.end(), [](auto a, auto b) {
     if (a.real() != b.real()) return a.real() > b.real();
     return a.imag() > b.imag();

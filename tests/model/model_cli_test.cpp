@@ -2,11 +2,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -91,6 +94,49 @@ TEST(ModelCliTest, ShippedHeavyRotor) {
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["free_free"]["horizontal"][2].get<double>(), 999.51, 0.1);
   EXPECT_NEAR(j["free_free"]["horizontal"][3].get<double>(), 1137.94, 0.12);
+}
+
+// The shipped compressor without damping (modal_ratio = 0): every flexible pair is exactly ±iω.
+// The modes are still listed (Arnoldi stalls on that spectrum; the dense solve takes over) and the
+// open-loop poles are the four AMB ones at both speeds: unbalanced QR put 17.7 ± 181975j and
+// more in the right half-plane; the balanced DGEEV puts every flexible pair within 1e-6 of the
+// axis, as they are.
+TEST(ModelCliTest, UndampedRotorListsItsModesAndOnlyTheBearingPolesAreUnstable) {
+  const fs::path dir = TempDir("undamped");
+  std::ifstream in(std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "modal_ratio = 0.003";
+  const size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, key.size(), "modal_ratio = 0.0");
+  const fs::path rotor = dir / "undamped.toml";
+  std::ofstream(rotor) << text;
+  const RunResult human = RunGyrosyn("model --rotor " + rotor.string());
+  ASSERT_EQ(human.exit_code, 0) << human.out;
+  EXPECT_THAT(human.out, HasSubstr("modal damping zeta 0 on 78 flexible modes"));
+  EXPECT_THAT(human.out, HasSubstr("modes at p = 0 rad/s"));
+  const RunResult r = RunGyrosynStdout("model --json --rotor " + rotor.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const auto& poles = j["open_loop_poles"];
+  ASSERT_EQ(poles.size(), 2u);
+  for (const auto& at_speed : poles) {
+    SCOPED_TRACE(at_speed["p"].get<double>());
+    ASSERT_EQ(at_speed["poles"].size(), 320u);
+    int unstable = 0;
+    double flexible_max = -1e300;
+    for (const auto& s : at_speed["poles"]) {
+      const double re = s[0].get<double>(), im = s[1].get<double>();
+      if (re > 100.0) {
+        ++unstable;  // the AMB's negative stiffness: 285–324 s⁻¹
+      } else if (std::abs(im) > 1000.0) {
+        flexible_max = std::max(flexible_max, re);
+      }
+    }
+    EXPECT_EQ(unstable, 4);
+    EXPECT_LT(std::abs(flexible_max), 1e-6);
+  }
+  fs::remove_all(dir);
 }
 
 TEST(ModelCliTest, CampbellWritesCsvAndPng) {
