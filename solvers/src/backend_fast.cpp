@@ -5,8 +5,9 @@
 // structured problem, SdpLmiBarrier::ScaledHessian[Sparse] for SDPA data (dense Cholesky, or
 // CHOLMOD when the Hessian structure is sparse). The primal-dual method cannot certify
 // infeasibility or unboundedness: when it does not converge, the barrier method with the Newton
-// centring takes over, warm-started from its best strictly feasible iterate; details["fallback"]
-// says why.
+// centring takes over, warm-started from its best strictly feasible iterate (then from its own
+// start if that ends without a certified optimum); details["fallback"] says why. A fallback
+// answer whose certificate's worst DIMACS error exceeds 1e-5 is reported inaccurate.
 // "fast-barrier": that barrier method alone.
 //
 // Backend option: "linear_solver" = "auto" | "dense" | "sparse" (NewtonLinearSolver), for the
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "backends.h"
 #include "gyrosyn/solvers/primal_dual.h"
@@ -41,6 +43,13 @@ double WorstDimacsError(const DimacsErrors& e) {
   }
   return worst;
 }
+
+// A fallback answer is called optimal only if its certificate's worst DIMACS error is at most
+// this: the barrier method's own stopping rule trusts its centring, which a warm start from a
+// stalled primal-dual iterate may not give (SDPLIB hinf5: "converged" 0.2 above the optimum's
+// neighbourhood with a dual residual of 6.6e-5 and a relative gap of 2.9e-4; CSDP reports it
+// solved to reduced accuracy as well).
+constexpr double kFallbackCertificate = 1e-5;
 
 SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
                     const BarrierSettings& settings) {
@@ -70,19 +79,41 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
     fallback.time_limit = std::max(options.time_limit - used, 1e-3);
   }
   SdpResult result = SolveBarrierOnly(barrier, c, fallback, barrier_settings);
-  if (fallback.warm_start != nullptr && result.status != SdpStatus::kOptimal &&
-      result.status != SdpStatus::kCancelled && result.status != SdpStatus::kInfeasible &&
-      result.status != SdpStatus::kUnbounded) {
-    // The warm start did not lead to an optimum (e.g. a primal-dual iterate too close to the
-    // boundary for the barrier's Newton systems): the barrier method from its own start.
+  const bool weak_optimum = result.status == SdpStatus::kOptimal &&
+                            WorstDimacsError(result.errors) > kFallbackCertificate;
+  if (fallback.warm_start != nullptr &&
+      ((result.status != SdpStatus::kOptimal && result.status != SdpStatus::kCancelled &&
+        result.status != SdpStatus::kInfeasible && result.status != SdpStatus::kUnbounded) ||
+       weak_optimum)) {
+    // The warm start did not lead to a certified optimum (e.g. a primal-dual iterate too close
+    // to the boundary for the barrier's Newton systems, or too far from the central path): the
+    // barrier method from its own start. A weak "optimum" is replaced only by a better one.
     SdpOptions cold = fallback;
     cold.warm_start = options.warm_start;
     cold.max_iterations = fallback.max_iterations - result.iterations;
     if (cold.max_iterations > 0) {
       SdpResult again = SolveBarrierOnly(barrier, c, cold, settings);
       again.iterations += result.iterations;
-      if (again.status == SdpStatus::kOptimal || !IsSolved(result.status)) result = again;
+      const bool better =
+          weak_optimum ? IsSolved(again.status) &&
+                             WorstDimacsError(again.errors) < WorstDimacsError(result.errors)
+                       : again.status == SdpStatus::kOptimal || !IsSolved(result.status);
+      if (better) {
+        result = again;
+      } else {
+        result.iterations = again.iterations;  // both runs count
+      }
     }
+  }
+  if (result.status == SdpStatus::kOptimal &&
+      WorstDimacsError(result.errors) > kFallbackCertificate) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "the barrier fallback reached its gap target, but its certificate's worst DIMACS "
+           "error "
+        << WorstDimacsError(result.errors) << " exceeds " << kFallbackCertificate;
+    result.status = SdpStatus::kInaccurate;
+    result.message = result.message.empty() ? msg.str() : result.message + "; " + msg.str();
   }
   result.iterations += pd.iterations;
   bool kept_primal_dual = false;

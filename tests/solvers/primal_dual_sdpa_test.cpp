@@ -189,6 +189,41 @@ TEST(PrimalDualSdpaTest, IllConditionedHinfProblemsEndNearTheOptimum) {
   }
 }
 
+// hinf5 and hinf6 stall the primal-dual method; the barrier fallback warm-started from its best
+// iterate reached its gap target far from the central path, 0.2 (hinf5) and 0.01 (hinf6) above
+// the barrier method's own answer, with a dual residual of 6.6e-5 / 6.2e-4, and was called
+// optimal. Now an answer is optimal only with a certificate whose worst DIMACS error is ≤ 1e-5
+// (the cold barrier run is tried and the better certificate kept); both end inaccurate (CSDP too
+// reports "reduced accuracy" on both), strictly feasible, within SDPLIB's digits of its 363 and
+// 449.0 (3e-3 and 3e-4 relative), and no higher than the old answers (a feasible x bounds the
+// minimum from above: 362.2132 against 362.4217, 448.9286 against 448.9381).
+TEST(PrimalDualSdpaTest, AFallbackIsOptimalOnlyWithATightCertificate) {
+  for (const auto& [name, optimum, tolerance, old_answer] :
+       std::vector<std::tuple<std::string, double, double, double>>{
+           {"hinf5", 363.0, 3e-3, 362.4216982}, {"hinf6", 449.0, 3e-4, 448.9381016}}) {
+    SCOPED_TRACE(name);
+    const SdpProblem p = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/" + name + ".dat-s");
+    const SdpResult r = MakeSdpSolver("fast")->Solve(p);
+    ASSERT_TRUE(IsSolved(r.status)) << r.BriefReport();
+    const double worst = std::max({r.errors.primal_infeasibility, r.errors.primal_cone,
+                                   r.errors.dual_infeasibility, r.errors.gap});
+    if (r.status == SdpStatus::kOptimal) {
+      EXPECT_LE(worst, 1e-5) << r.BriefReport();
+    } else {
+      EXPECT_EQ(r.status, SdpStatus::kInaccurate) << r.BriefReport();
+    }
+    EXPECT_LE(std::abs(r.objective - optimum), tolerance * optimum) << r.BriefReport();
+    EXPECT_LT(r.objective, old_answer) << r.BriefReport();
+    for (int j = 0; j < p.num_blocks(); ++j) EXPECT_GE(MinEig(p.BlockValue(j, r.x)), -1e-9);
+    // Its certificate is at least as good as the barrier method's alone.
+    const SdpResult barrier = MakeSdpSolver("fast-barrier")->Solve(p);
+    const double barrier_worst =
+        std::max({barrier.errors.primal_infeasibility, barrier.errors.primal_cone,
+                  barrier.errors.dual_infeasibility, barrier.errors.gap});
+    EXPECT_LE(worst, 1.01 * barrier_worst) << r.BriefReport() << "\n" << barrier.BriefReport();
+  }
+}
+
 // SDPLIB gpp100: ⟨J, Z⟩ = 0 with Z ⪰ 0 leaves the dual no interior, and near the optimum the
 // Newton matrices of both methods are singular to working precision. The primal-dual method
 // stalls at a relative gap near 3e-9 with a dual residual of 2.5e-8 (the tolerance is 1e-8), and
