@@ -382,14 +382,12 @@ std::vector<RotorMode> ModesAtSpeed(const RotorModel& rotor, double p,
       // Arnoldi can stall on clustered spectra (an undamped rotor: every pair exactly ±iω); the
       // dense solve gives every mode where it is affordable.
       if (rotor.nodes > kDenseModalNodes || options.solver != ModalSolver::kAuto) {
-        throw std::runtime_error(rotor.spec.source +
-                                 ": Arnoldi eigensolver did not converge at p = " +
-                                 std::to_string(p) + " rad/s (" + std::to_string(nev) +
-                                 " modes)" +
-                                 (rotor.nodes > kDenseModalNodes
-                                      ? std::string("; the model is too large for the dense "
-                                                    "solve")
-                                      : std::string()));
+        throw std::runtime_error(
+            rotor.spec.source + ": Arnoldi eigensolver did not converge at p = " +
+            std::to_string(p) + " rad/s (" + std::to_string(nev) + " modes)" +
+            (rotor.nodes > kDenseModalNodes ? std::string("; the model is too large for the dense "
+                                                          "solve")
+                                            : std::string()));
       }
       e = DenseEigenpairs(rotor, so, p, sigma);
     }

@@ -94,10 +94,10 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
     if (cold.max_iterations > 0) {
       SdpResult again = SolveBarrierOnly(barrier, c, cold, settings);
       again.iterations += result.iterations;
-      const bool better =
-          weak_optimum ? IsSolved(again.status) &&
-                             WorstDimacsError(again.errors) < WorstDimacsError(result.errors)
-                       : again.status == SdpStatus::kOptimal || !IsSolved(result.status);
+      const bool better = weak_optimum
+                              ? IsSolved(again.status) &&
+                                    WorstDimacsError(again.errors) < WorstDimacsError(result.errors)
+                              : again.status == SdpStatus::kOptimal || !IsSolved(result.status);
       if (better) {
         result = again;
       } else {

@@ -23,8 +23,7 @@ class SynthCommand : public Command {
          "reduction.method", "synthesis.grid_points", "synthesis.rate", "synthesis.lyapunov",
          "synthesis.gamma_mode", "synthesis.solver", "synthesis.lq_speed", "synthesis.certify",
          "synthesis.sample_time", "synthesis.threads", "verification.perturb_ki",
-         "verification.perturb_kx", "verification.model_modes",
-         "verification.full_poles"});
+         "verification.perturb_kx", "verification.model_modes", "verification.full_poles"});
     sub.add_option("--export-sdpa", export_sdpa_, "Also write the LMIs as SDPA sparse (.dat-s)");
     sub.add_option("--certify-rounds", certify_rounds_, "Refinement rounds for --certify")
         ->check(CLI::Range(1, 50));

@@ -154,10 +154,10 @@ class VerifyCommand : public Command {
     std::optional<model::LpvPlant> verification;
     if (modes > 0) verification = VerificationPlant(rotor, modes);
     const model::LpvPlant& truth = verification ? *verification : full;
-    const FullPoles full_poles = !full_poles_.empty()                      ? ParseFullPoles(full_poles_)
-                                 : stored.reduced && stored.full_states != 0 ? ParseFullPoles(
-                                                                                 stored.full_poles)
-                                                                             : FullPoles::kGrid;
+    const FullPoles full_poles = !full_poles_.empty() ? ParseFullPoles(full_poles_)
+                                 : stored.reduced && stored.full_states != 0
+                                     ? ParseFullPoles(stored.full_poles)
+                                     : FullPoles::kGrid;
     // The nominal loops once, for check 3 and the ISO margins alike.
     const NominalLoops nominal = CheckNominalLoops(
         table, full, nullptr, 1, verification ? &*verification : nullptr, full_poles);

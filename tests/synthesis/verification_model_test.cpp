@@ -197,7 +197,8 @@ TEST(FullPolesGrid, ComputesTheFullModelOnlyWhereTheVerificationModelCannotDecid
   const auto r = RunGyrosyn("fullpoles",
                             "synth --rotor '" + rotor_path +
                                 "' --modes-per-plane 3 --grid 5 --solver fast --perturb-ki 0 "
-                                "--perturb-kx 0 --out '" + out.path() + "'",
+                                "--perturb-kx 0 --out '" +
+                                out.path() + "'",
                             "OMP_NUM_THREADS=1");
   ASSERT_EQ(r.code, 0) << r.output;
   const GainTable table = ReadGainTable(out.path() + "/gains.json");
@@ -447,8 +448,8 @@ TEST_F(VerificationModelTest, SynthAndVerifyTakeTheFlagAndGainsJsonReportsTheMod
       "OMP_NUM_THREADS=1");
   ASSERT_EQ(every.code, 0) << every.output;
   EXPECT_THAT(every.output, HasSubstr("\"full_poles\": \"all\""));
-  const auto some = RunGyrosyn(
-      "vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --full-poles some");
+  const auto some =
+      RunGyrosyn("vmodel_cli", "verify --gains '" + out.path() + "/gains.json' --full-poles some");
   EXPECT_EQ(some.code, 2) << some.output;
   EXPECT_THAT(some.output, HasSubstr("--full-poles"));
   // A recorded model that is not one is bad input, named by its key.

@@ -341,8 +341,8 @@ std::string ToString(FullPoles mode) { return mode == FullPoles::kAll ? "all" : 
 FullPoles ParseFullPoles(const std::string& name) {
   if (name == "grid") return FullPoles::kGrid;
   if (name == "all") return FullPoles::kAll;
-  throw std::invalid_argument("verification.full_poles: must be \"grid\" or \"all\", got '" +
-                              name + "'");
+  throw std::invalid_argument("verification.full_poles: must be \"grid\" or \"all\", got '" + name +
+                              "'");
 }
 
 std::vector<size_t> FullPoleSpeeds(size_t count, int stride, const std::vector<size_t>& worst) {
@@ -450,8 +450,8 @@ bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& ful
       const double error =
           std::max(max_error(out->gs.per_speed_max_real, out->full_gs_max_real),
                    have_lq ? max_error(out->lq.per_speed_max_real, out->full_lq_max_real) : 0.0);
-      std::vector<size_t> undecided = UndecidedPoleSpeeds(
-          out->gs.per_speed_max_real, out->exact, error, exact_max(out->full_gs_max_real));
+      std::vector<size_t> undecided = UndecidedPoleSpeeds(out->gs.per_speed_max_real, out->exact,
+                                                          error, exact_max(out->full_gs_max_real));
       if (have_lq) {
         for (size_t k : UndecidedPoleSpeeds(out->lq.per_speed_max_real, out->exact, error,
                                             exact_max(out->full_lq_max_real))) {

@@ -254,9 +254,9 @@ DesignOutcome DesignAtOrder(const model::RotorModel& rotor, const DesignSettings
                      "th speed, the worst speeds and wherever the verification model is "
                      "undecided"));
     }
-    nominal = CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads,
-                                verification ? &*verification : nullptr,
-                                settings.deployment.full_poles);
+    nominal =
+        CheckNominalLoops(table, out.full, options.cancel, settings.synthesis.threads,
+                          verification ? &*verification : nullptr, settings.deployment.full_poles);
     if (!nominal.checked) return stop();
     poles = nominal.poles();
     vopts.full_poles = &poles;

@@ -44,9 +44,9 @@ constexpr int kFullPolesStride = 10;
 /// not decide a verdict: a box corner is then reported UNDECIDED, a check-3 speed is computed on
 /// the full model.
 constexpr double kUndecidedErrorFactor = 10.0;
-std::vector<std::string> FullPolesNames();             ///< {"grid", "all"}
-std::string ToString(FullPoles mode);                  ///< "grid" / "all"
-FullPoles ParseFullPoles(const std::string& name);     ///< throws std::invalid_argument
+std::vector<std::string> FullPolesNames();          ///< {"grid", "all"}
+std::string ToString(FullPoles mode);               ///< "grid" / "all"
+FullPoles ParseFullPoles(const std::string& name);  ///< throws std::invalid_argument
 
 /// Job keys synthesis.sample_time, verification.perturb_ki, verification.perturb_kx,
 /// verification.model_modes.
@@ -173,8 +173,7 @@ std::vector<size_t> FullPoleSpeeds(size_t count, int stride, const std::vector<s
 /// value: NaN, or reduced[k] ≥ min(0, worst) − kUndecidedErrorFactor·error, `worst` being the
 /// largest full-model value found so far.
 std::vector<size_t> UndecidedPoleSpeeds(const std::vector<double>& reduced,
-                                        const std::vector<bool>& exact, double error,
-                                        double worst);
+                                        const std::vector<bool>& exact, double error, double worst);
 
 /// Everything above that `settings` asks for, stored in `table` (iso_gs, iso_lq, sampled,
 /// perturbation, verification_model), on the dense verification speeds and on the verification
