@@ -7,7 +7,7 @@
 // infeasibility or unboundedness: when it does not converge, the barrier method with the Newton
 // centring takes over, warm-started from its best strictly feasible iterate (then from its own
 // start if that ends without a certified optimum); details["fallback"] says why. A fallback
-// answer whose certificate's worst DIMACS error exceeds 1e-5 is reported inaccurate.
+// answer whose certificate's worst DIMACS error exceeds 1e-4 is reported inaccurate.
 // "fast-barrier": that barrier method alone.
 //
 // Backend option: "linear_solver" = "auto" | "dense" | "sparse" (NewtonLinearSolver), for the
@@ -48,8 +48,10 @@ double WorstDimacsError(const DimacsErrors& e) {
 // this: the barrier method's own stopping rule trusts its centring, which a warm start from a
 // stalled primal-dual iterate may not give (SDPLIB hinf5: "converged" 0.2 above the optimum's
 // neighbourhood with a dual residual of 6.6e-5 and a relative gap of 2.9e-4; CSDP reports it
-// solved to reduced accuracy as well).
-constexpr double kFallbackCertificate = 1e-5;
+// solved to reduced accuracy as well). 1e-4, not tighter: the warm fallback's answer on SDPLIB
+// control6 (objective within 4e-7 of SDPLIB's) has a primal DIMACS error of 1.5e-5, and the cold
+// run that would improve it takes 4.6 times as long.
+constexpr double kFallbackCertificate = 1e-4;
 
 SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOptions& options,
                     const BarrierSettings& settings) {

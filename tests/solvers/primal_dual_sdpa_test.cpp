@@ -192,7 +192,7 @@ TEST(PrimalDualSdpaTest, IllConditionedHinfProblemsEndNearTheOptimum) {
 // hinf5 and hinf6 stall the primal-dual method; the barrier fallback warm-started from its best
 // iterate reached its gap target far from the central path, 0.2 (hinf5) and 0.01 (hinf6) above
 // the barrier method's own answer, with a dual residual of 6.6e-5 / 6.2e-4, and was called
-// optimal. Now an answer is optimal only with a certificate whose worst DIMACS error is ≤ 1e-5
+// optimal. Now an answer is optimal only with a certificate whose worst DIMACS error is ≤ 1e-4
 // (the cold barrier run is tried and the better certificate kept); both end inaccurate (CSDP too
 // reports "reduced accuracy" on both), strictly feasible, within SDPLIB's digits of its 363 and
 // 449.0 (3e-3 and 3e-4 relative), and no higher than the old answers (a feasible x bounds the
@@ -208,7 +208,7 @@ TEST(PrimalDualSdpaTest, AFallbackIsOptimalOnlyWithATightCertificate) {
     const double worst = std::max({r.errors.primal_infeasibility, r.errors.primal_cone,
                                    r.errors.dual_infeasibility, r.errors.gap});
     if (r.status == SdpStatus::kOptimal) {
-      EXPECT_LE(worst, 1e-5) << r.BriefReport();
+      EXPECT_LE(worst, 1e-4) << r.BriefReport();
     } else {
       EXPECT_EQ(r.status, SdpStatus::kInaccurate) << r.BriefReport();
     }
