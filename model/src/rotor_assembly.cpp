@@ -281,10 +281,18 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
   model.free_free.resize(count);
   for (int i = 0; i < count; ++i)
     model.free_free[i] = std::sqrt(std::max(modes.eigenvalues[i], 0.0));
-  const double omega_max = count > 0 ? model.free_free.maxCoeff() : 0.0;
+  // The free shaft has exactly two rigid-body modes per plane (translation and tilt: K0's null
+  // space), the two lowest; their computed ω is rounding noise (0.002–0.009 rad/s on the
+  // compressor's meshes). Every other mode is flexible and damped. (A rule relative to the
+  // highest frequency, ω < 1e-3·ω_max, took the first bending mode of a fine Timoshenko mesh for
+  // a rigid one: with 156 elements ω_max exceeds 3.7e6 rad/s, and the 3719 rad/s mode lost its
+  // damping.) Should the two lowest not stand apart from the third, the relative rule decides.
   std::vector<int> flexible;
+  const bool two_rigid = count >= 3 && model.free_free[1] < 1e-3 * model.free_free[2];
+  const double omega_max = count > 0 ? model.free_free.maxCoeff() : 0.0;
   for (int i = 0; i < count; ++i) {
-    if (model.free_free[i] >= 1e-3 * omega_max && omega_max > 0.0) flexible.push_back(i);
+    const bool rigid = two_rigid ? i < 2 : !(model.free_free[i] >= 1e-3 * omega_max && omega_max > 0.0);
+    if (!rigid) flexible.push_back(i);
   }
   model.damping_modes.resize(N, static_cast<int>(flexible.size()));
   model.damping_coeffs.resize(static_cast<int>(flexible.size()));

@@ -17,14 +17,21 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <fstream>
 #include <functional>
+#include <iterator>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "gyrosyn/model/lpv_plant.h"
 #include "gyrosyn/model/modal_analysis.h"
+#include "gyrosyn/model/reduction.h"
 #include "gyrosyn/model/rotor.h"
+#include "gyrosyn/model/state_space.h"
 
 namespace gyrosyn::model {
 namespace {
@@ -566,6 +573,63 @@ void ExpectFrequencies(const RotorModel& rotor, double p, const std::vector<doub
     // Measured agreement is far tighter than the 0.5 % asked for: within the book's rounding.
     EXPECT_NEAR(got[i], book[i], 0.006 + 1e-5 * book[i]) << what << " mode " << i + 1;
   }
+}
+
+// The shipped compressor with every element split into `factor` (node references moved to the
+// same positions, as benchmarks/industrial.py's refine_mesh does).
+std::string RefinedCompressorToml(int factor) {
+  std::ifstream in(std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto node = [factor](const std::string& i) { return std::to_string(factor * (std::stoi(i) - 1) + 1); };
+  std::string out;
+  std::istringstream lines(text);
+  std::smatch m;
+  const std::regex elements(R"(^elements = (\d+)(.*))"), ref(R"(^(node|element) = (\d+)(.*))"),
+      list(R"(^elements = \[(\d+), (\d+)\](.*))");
+  for (std::string line; std::getline(lines, line);) {
+    if (std::regex_match(line, m, elements)) {
+      line = "elements = " + std::to_string(factor * std::stoi(m[1].str())) + m[2].str();
+    } else if (std::regex_match(line, m, ref)) {
+      line = m[1].str() + " = " + node(m[2].str()) + m[3].str();
+    } else if (std::regex_match(line, m, list)) {
+      line = "elements = [" + node(m[1].str()) + ", " + node(m[2].str()) + "]" + m[3].str();
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
+// Modal damping on a fine mesh: the free shaft's two rigid-body modes are the two lowest, every
+// other mode is damped. With 156 Timoshenko elements the highest free–free frequency exceeds
+// 3.7e6 rad/s, and the old rule (rigid below 1e-3 of it) left the first bending mode, 3719 rad/s,
+// undamped: the design plant's first flexible pole had Re −0.233 instead of −ζω = −11.39 s⁻¹.
+TEST(MeshRefinementTest, TheFirstBendingModeKeepsItsDampingOnAFineMesh) {
+  const RotorModel coarse = AssembleRotor(LoadRotorSpec(
+      std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml"));
+  const RotorModel fine = AssembleRotor(ParseRotorSpec(RefinedCompressorToml(4), "fine.toml"));
+  ASSERT_EQ(fine.nodes, 157);
+  ASSERT_EQ(fine.free_free.size(), fine.dofs_per_plane);  // every mode (dense below 200 nodes)
+  EXPECT_GT(fine.free_free.maxCoeff(), 1e3 * fine.free_free[2]);  // the case the old rule broke
+  EXPECT_EQ(coarse.damping_coeffs.size(), coarse.dofs_per_plane - 2);
+  EXPECT_EQ(fine.damping_coeffs.size(), fine.dofs_per_plane - 2);
+  EXPECT_NEAR(fine.free_free[2], coarse.free_free[2], 1e-4 * coarse.free_free[2]);
+  EXPECT_NEAR(fine.damping_coeffs[0], 2.0 * 0.003 * fine.free_free[2], 1e-9 * fine.damping_coeffs[0]);
+  // The design plant's poles at p = 0 agree between the meshes: the first bending pair too.
+  auto first_bending = [](const RotorModel& rotor) {
+    const Eigen::VectorXcd e = Eigenvalues(ReduceRotor(rotor, ReductionMethod::kModal, 3).A(0.0));
+    std::complex<double> best(0.0, 0.0);
+    for (Eigen::Index i = 0; i < e.size(); ++i) {
+      if (e(i).imag() > 1000.0 && (best.imag() == 0.0 || e(i).imag() < best.imag())) best = e(i);
+    }
+    return best;
+  };
+  const std::complex<double> a = first_bending(coarse), b = first_bending(fine);
+  ASSERT_GT(a.imag(), 3000.0);
+  // ζ = 0.003 on the free–free mode; the bearings shift it a little (−11.39 s⁻¹ at 3718 rad/s).
+  EXPECT_LT(a.real(), -0.5 * 0.003 * a.imag());
+  EXPECT_GT(a.real(), -2.0 * 0.003 * a.imag());
+  EXPECT_NEAR(b.real(), a.real(), 1e-3 * std::abs(a.real()));
+  EXPECT_NEAR(b.imag(), a.imag(), 1e-4 * a.imag());
 }
 
 TEST(FriswellExampleTest, Example591IsotropicBearings) {
