@@ -8,7 +8,8 @@ Whole `gyrosyn synth --solver fast` processes, one thread, interleaved rounds (A
 the compressor (model/rotors/amb_compressor.toml, 320 full-model states) at r = 10 (40 states,
 21 points, m = 1970) runs with its deployment checks on the verification model that `auto`
 picks (docs/synthesis.md#verification-model) with check 3's full-model poles at the grid speeds
-(`full_poles = grid`, the default) and at every dense speed (`--full-poles all`), on the full
+and wherever that model cannot decide (`full_poles = grid`, the default) and at every dense
+speed (`--full-poles all`), on the full
 model (`--verification-modes full`), and with `--threads 2`; then the same compressor on a mesh
 twice as fine (every element split in two: 79 nodes, 632 full-model states) at r = 3, with
 `full_poles` grid and all. The figure is the median CPU time (user + sys, wait4) with min–max;
