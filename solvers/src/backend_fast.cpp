@@ -34,16 +34,6 @@ SdpResult SolveBarrierOnly(LmiBarrier& barrier, const Eigen::VectorXd& c, const 
   return SolveBarrier(barrier, c, *centering, options, settings);
 }
 
-// The largest of the four DIMACS errors (∞ when one is NaN).
-double WorstDimacsError(const DimacsErrors& e) {
-  double worst = 0.0;
-  for (double x : {e.primal_infeasibility, e.primal_cone, e.dual_infeasibility, e.gap}) {
-    if (std::isnan(x)) return std::numeric_limits<double>::infinity();
-    worst = std::max(worst, x);
-  }
-  return worst;
-}
-
 // A fallback answer is called optimal only if its certificate's worst DIMACS error is at most
 // this: the barrier method's own stopping rule trusts its centring, which a warm start from a
 // stalled primal-dual iterate may not give (SDPLIB hinf5: "converged" 0.2 above the optimum's
@@ -193,6 +183,15 @@ class NativeSdpSolver final : public SdpSolver {
 };
 
 }  // namespace
+
+double WorstDimacsError(const DimacsErrors& e) {
+  double worst = 0.0;
+  for (double x : {e.primal_infeasibility, e.primal_cone, e.dual_infeasibility, e.gap}) {
+    if (std::isnan(x)) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, x);
+  }
+  return worst;
+}
 
 std::unique_ptr<SdpSolver> MakeFastSdpSolver() { return std::make_unique<NativeSdpSolver>(true); }
 std::unique_ptr<SdpSolver> MakeFastBarrierSdpSolver() {

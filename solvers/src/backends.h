@@ -26,4 +26,8 @@ bool NewtonLinearSolverOption(const SdpOptions& options, NewtonLinearSolver* lin
 /// An SdpResult for bad input found by a backend (kInvalidProblem with `message`).
 SdpResult InvalidInput(const std::string& message);
 
+/// The largest of a result's four DIMACS errors (∞ when one is NaN): how the native backends
+/// compare two answers of one problem (backend_fast.cpp).
+double WorstDimacsError(const DimacsErrors& e);
+
 }  // namespace gyrosyn::solvers::internal

@@ -492,6 +492,10 @@ SdpResult SolvePrimalDualWith(const LmiBarrier& lmi, const Eigen::VectorXd& c,
       best_Y = Y;
       best_xy = xy;
       best_x_merit = merit;
+      if (settings.stop_at_strictly_feasible && strictly_feasible(x)) {
+        result.iterations = iteration;
+        return fail(SdpStatus::kIterationLimit, "stopped at the first strictly feasible iterate");
+      }
     }
     if (xy <= options.tolerance * scale && std::abs(primal - dual) <= options.tolerance * scale &&
         p_inf <= settings.feasibility_tolerance && d_inf <= settings.feasibility_tolerance) {

@@ -375,5 +375,45 @@ TEST(IpoptSdplibTest, LargeControlProblemsReachTheOptimum) {
   }
 }
 
+// Phase I by the primal-dual method (backend option phase1 = primal-dual, the default): its first
+// strictly feasible iterate starts the barrier method, which reaches the same optimum as from its
+// own phase I (phase1 = barrier) in fewer iterations; where that start leads to no optimum
+// (hinf5) the barrier phase I runs as well and the better answer is kept, so nothing gets worse.
+TEST(IpoptPhaseOneTest, APrimalDualStartReachesTheSameOptimumInFewerIterations) {
+  const SdpProblem control = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/control5.dat-s");
+  SdpOptions barrier_phase1;
+  barrier_phase1.backend_options["phase1"] = "barrier";
+  const SdpResult pd = MakeSdpSolver("ipopt")->Solve(control);
+  const SdpResult own = MakeSdpSolver("ipopt")->Solve(control, barrier_phase1);
+  ASSERT_EQ(pd.status, SdpStatus::kOptimal) << pd.BriefReport();
+  ASSERT_EQ(own.status, SdpStatus::kOptimal) << own.BriefReport();
+  EXPECT_LE(std::abs(pd.objective - own.objective), 1e-7 * own.objective);
+  EXPECT_LT(pd.iterations, own.iterations);
+  ASSERT_EQ(pd.details.count("phase1"), 1u);
+  EXPECT_EQ(pd.details.at("phase1").rfind("primal-dual, ", 0), 0u) << pd.details.at("phase1");
+  EXPECT_EQ(own.details.count("phase1"), 0u);
+  for (int j = 0; j < control.num_blocks(); ++j) {
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(control.BlockValue(j, pd.x),
+                                                             Eigen::EigenvaluesOnly)
+                  .eigenvalues()(0),
+              0.0);
+  }
+
+  const SdpProblem hinf = ReadSdpaFile(std::string(GYROSYN_SDPLIB_DIR) + "/hinf5.dat-s");
+  const SdpResult h = MakeSdpSolver("ipopt")->Solve(hinf);
+  const SdpResult h_own = MakeSdpSolver("ipopt")->Solve(hinf, barrier_phase1);
+  ASSERT_TRUE(IsSolved(h.status)) << h.BriefReport();
+  EXPECT_LE(h.objective, h_own.objective + 1e-9 * std::abs(h_own.objective)) << h.BriefReport();
+  EXPECT_LE(h.errors.primal_infeasibility, 1e-5) << h.BriefReport();
+
+  SdpOptions bad;
+  bad.backend_options["phase1"] = "both";
+  const SdpResult r = MakeSdpSolver("ipopt")->Solve(control, bad);
+  EXPECT_EQ(r.status, SdpStatus::kInvalidProblem);
+  EXPECT_NE(r.message.find("backend option phase1: must be primal-dual or barrier, got 'both'"),
+            std::string::npos)
+      << r.message;
+}
+
 }  // namespace
 }  // namespace gyrosyn::solvers

@@ -56,6 +56,10 @@ struct PrimalDualSettings {
   /// How the Newton matrix is factorised by the LmiBarrier overload of SolvePrimalDual: the
   /// rule of the Newton centring (CHOLMOD for a sparse Hessian structure, else dense).
   NewtonLinearSolver linear_solver;
+  /// A phase I for a barrier method: stop at the first iterate whose residual is within
+  /// feasibility_tolerance and whose F(x) ≻ 0 (Cholesky), with status kIterationLimit, x that
+  /// iterate and duality_gap its ⟨X,Y⟩ (so t = ν/⟨X,Y⟩ makes it nearly a barrier centre).
+  bool stop_at_strictly_feasible = false;
 };
 
 /// Solves the SDP of `lmi` (which supplies F_j(0), L_ij via BlockValue and A* via Adjoint) with
