@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   int r = 3, grid = 21, repeat = 3;
   bool csdp = false;
   bool evaluations = false;  // time one barrier evaluation of each kind instead
-  std::string ipopt_phase1;   // backend option phase1 of ipopt (empty: its default)
+  std::string ipopt_phase1;  // backend option phase1 of ipopt (empty: its default)
   std::vector<std::string> solvers = {"fast", "ipopt"};
   std::vector<std::string> threads = {"1", "2"};
   for (int i = 1; i < argc; ++i) {
@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
   const gyrosyn::solvers::StructuredLmiProblem& problem = structure.problem;
   std::cout << "r = " << r << " (" << plant.states() << " states), grid " << grid << ": "
             << problem.num_vars() << " unknowns, " << problem.blocks().size() << " blocks\n\n"
-            << "| solver | threads | status | objective | iterations | of them phase I | wall s | cpu s |\n"
+            << "| solver | threads | status | objective | iterations | of them phase I | wall s | "
+               "cpu s |\n"
             << "|---|---|---|---|---|---|---|---|\n";
   if (evaluations) {
     // Cost of one barrier evaluation (value; + gradient; + Hessian) and of one primal-dual Newton
@@ -131,7 +132,8 @@ int main(int argc, char** argv) {
       if (name == "csdp" && t != threads.front()) continue;
       gyrosyn::solvers::SdpOptions options;
       options.threads = std::stoi(t);
-      if (name == "ipopt" && !ipopt_phase1.empty()) options.backend_options["phase1"] = ipopt_phase1;
+      if (name == "ipopt" && !ipopt_phase1.empty())
+        options.backend_options["phase1"] = ipopt_phase1;
       double best_wall = INFINITY, best_cpu = INFINITY;
       gyrosyn::solvers::SdpResult result;
       for (int k = 0; k < repeat; ++k) {
@@ -147,10 +149,10 @@ int main(int argc, char** argv) {
       std::cout << "| " << name << " | " << (name == "csdp" ? "1 (program)" : t) << " | "
                 << gyrosyn::solvers::ToString(result.status) << " | " << std::setprecision(12)
                 << result.objective << " | " << result.iterations << " | "
-                << (result.details.count("phase1_iterations") ? result.details.at("phase1_iterations")
-                                                               : std::string("—"))
-                << " | " << std::fixed
-                << std::setprecision(3) << best_wall << " | "
+                << (result.details.count("phase1_iterations")
+                        ? result.details.at("phase1_iterations")
+                        : std::string("—"))
+                << " | " << std::fixed << std::setprecision(3) << best_wall << " | "
                 << (name == "csdp" ? std::string("(child)") : std::to_string(best_cpu)) << " |\n"
                 << std::defaultfloat << std::flush;
     }

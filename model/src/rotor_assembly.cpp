@@ -291,7 +291,8 @@ RotorModel AssembleRotor(const RotorSpec& spec) {
   const bool two_rigid = count >= 3 && model.free_free[1] < 1e-3 * model.free_free[2];
   const double omega_max = count > 0 ? model.free_free.maxCoeff() : 0.0;
   for (int i = 0; i < count; ++i) {
-    const bool rigid = two_rigid ? i < 2 : !(model.free_free[i] >= 1e-3 * omega_max && omega_max > 0.0);
+    const bool rigid =
+        two_rigid ? i < 2 : !(model.free_free[i] >= 1e-3 * omega_max && omega_max > 0.0);
     if (!rigid) flexible.push_back(i);
   }
   model.damping_modes.resize(N, static_cast<int>(flexible.size()));

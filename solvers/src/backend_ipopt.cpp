@@ -109,8 +109,9 @@ class IpoptSdpSolver final : public SdpSolver {
           (!IsSolved(result.status) && !IsSolved(again.status))) {
         result = again;
         pd_start = false;
-        result.details["phase1"] = "the primal-dual start did not lead to an optimum; the "
-                                   "barrier method's own phase I ran";
+        result.details["phase1"] =
+            "the primal-dual start did not lead to an optimum; the "
+            "barrier method's own phase I ran";
       } else {
         result.iterations = again.iterations;  // both runs count
       }

@@ -580,7 +580,9 @@ void ExpectFrequencies(const RotorModel& rotor, double p, const std::vector<doub
 std::string RefinedCompressorToml(int factor) {
   std::ifstream in(std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto node = [factor](const std::string& i) { return std::to_string(factor * (std::stoi(i) - 1) + 1); };
+  auto node = [factor](const std::string& i) {
+    return std::to_string(factor * (std::stoi(i) - 1) + 1);
+  };
   std::string out;
   std::istringstream lines(text);
   std::smatch m;
@@ -604,8 +606,8 @@ std::string RefinedCompressorToml(int factor) {
 // 3.7e6 rad/s, and the old rule (rigid below 1e-3 of it) left the first bending mode, 3719 rad/s,
 // undamped: the design plant's first flexible pole had Re −0.233 instead of −ζω = −11.39 s⁻¹.
 TEST(MeshRefinementTest, TheFirstBendingModeKeepsItsDampingOnAFineMesh) {
-  const RotorModel coarse = AssembleRotor(LoadRotorSpec(
-      std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml"));
+  const RotorModel coarse = AssembleRotor(
+      LoadRotorSpec(std::string(GYROSYN_SOURCE_DIR) + "/model/rotors/amb_compressor.toml"));
   const RotorModel fine = AssembleRotor(ParseRotorSpec(RefinedCompressorToml(4), "fine.toml"));
   ASSERT_EQ(fine.nodes, 157);
   ASSERT_EQ(fine.free_free.size(), fine.dofs_per_plane);  // every mode (dense below 200 nodes)
@@ -613,7 +615,8 @@ TEST(MeshRefinementTest, TheFirstBendingModeKeepsItsDampingOnAFineMesh) {
   EXPECT_EQ(coarse.damping_coeffs.size(), coarse.dofs_per_plane - 2);
   EXPECT_EQ(fine.damping_coeffs.size(), fine.dofs_per_plane - 2);
   EXPECT_NEAR(fine.free_free[2], coarse.free_free[2], 1e-4 * coarse.free_free[2]);
-  EXPECT_NEAR(fine.damping_coeffs[0], 2.0 * 0.003 * fine.free_free[2], 1e-9 * fine.damping_coeffs[0]);
+  EXPECT_NEAR(fine.damping_coeffs[0], 2.0 * 0.003 * fine.free_free[2],
+              1e-9 * fine.damping_coeffs[0]);
   // The design plant's poles at p = 0 agree between the meshes: the first bending pair too.
   auto first_bending = [](const RotorModel& rotor) {
     const Eigen::VectorXcd e = Eigenvalues(ReduceRotor(rotor, ReductionMethod::kModal, 3).A(0.0));
