@@ -73,10 +73,7 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
   SdpResult result = SolveBarrierOnly(barrier, c, fallback, barrier_settings);
   const bool weak_optimum = result.status == SdpStatus::kOptimal &&
                             WorstDimacsError(result.errors) > kFallbackCertificate;
-  if (fallback.warm_start != nullptr &&
-      ((result.status != SdpStatus::kOptimal && result.status != SdpStatus::kCancelled &&
-        result.status != SdpStatus::kInfeasible && result.status != SdpStatus::kUnbounded) ||
-       weak_optimum)) {
+  if (fallback.warm_start != nullptr && (EndedWithoutOptimum(result.status) || weak_optimum)) {
     // The warm start did not lead to a certified optimum (e.g. a primal-dual iterate too close
     // to the boundary for the barrier's Newton systems, or too far from the central path): the
     // barrier method from its own start. A weak "optimum" is replaced only by a better one.
@@ -112,9 +109,7 @@ SdpResult SolveFast(LmiBarrier& barrier, const Eigen::VectorXd& c, const SdpOpti
   // A fallback that ends without an optimum may end farther from it than the primal-dual
   // method's best iterate (SDPLIB gpp100: its Newton systems are singular near the optimum
   // too). Then that iterate and its dual matrix are the answer, with their own errors.
-  if (result.status != SdpStatus::kOptimal && result.status != SdpStatus::kCancelled &&
-      result.status != SdpStatus::kInfeasible && result.status != SdpStatus::kUnbounded &&
-      pd.x.size() == barrier.num_vars() && !pd.Z.empty() &&
+  if (EndedWithoutOptimum(result.status) && pd.x.size() == barrier.num_vars() && !pd.Z.empty() &&
       WorstDimacsError(pd.errors) < WorstDimacsError(result.errors)) {
     const std::string barrier_message = result.message;
     const int iterations = result.iterations;

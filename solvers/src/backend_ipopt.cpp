@@ -91,16 +91,23 @@ class IpoptSdpSolver final : public SdpSolver {
     }
     std::unique_ptr<CenteringSolver> centering = MakeIpoptCentering(ipopt_options, options.verbose);
     SdpResult result = SolveBarrier(barrier, c, *centering, o, settings);
-    if (pd_start && result.status != SdpStatus::kOptimal &&
-        result.status != SdpStatus::kCancelled && result.status != SdpStatus::kInfeasible &&
-        result.status != SdpStatus::kUnbounded) {
+    std::string phase1;  // details["phase1"]; empty: the barrier phase I alone, as asked
+    if (pd_start) {
+      phase1 = "primal-dual, " + std::to_string(pd_iterations) +
+               " iterations to the first strictly feasible iterate";
+      result.details["phase1_iterations"] = std::to_string(pd_iterations);
+    } else if (pd_iterations > 0) {
+      phase1 = "primal-dual found no strictly feasible iterate in " +
+               std::to_string(pd_iterations) + " iterations; the barrier method's phase I ran";
+    }
+    if (pd_start && EndedWithoutOptimum(result.status)) {
       // Not optimal from the primal-dual start (SDPLIB hinf5: from a start that close to the
       // boundary the answer's dual residual was 100): the barrier method from its own phase I,
       // the better answer kept.
       SdpOptions cold = options;
       cold.backend_options = ipopt_options;
       cold.max_iterations = std::max(1, o.max_iterations - result.iterations);
-      SdpResult again = SolveBarrier(barrier, c, *centering, cold, BarrierSettings(settings_in));
+      SdpResult again = SolveBarrier(barrier, c, *centering, cold, settings_in);
       again.iterations += result.iterations;
       if (again.status == SdpStatus::kOptimal ||
           (IsSolved(again.status) &&
@@ -108,10 +115,8 @@ class IpoptSdpSolver final : public SdpSolver {
             WorstDimacsError(again.errors) < WorstDimacsError(result.errors))) ||
           (!IsSolved(result.status) && !IsSolved(again.status))) {
         result = again;
-        pd_start = false;
-        result.details["phase1"] =
-            "the primal-dual start did not lead to an optimum; the "
-            "barrier method's own phase I ran";
+        phase1 = "the primal-dual start did not lead to an optimum; the barrier method's own "
+                 "phase I ran";
       } else {
         result.iterations = again.iterations;  // both runs count
       }
@@ -119,17 +124,7 @@ class IpoptSdpSolver final : public SdpSolver {
     if (!result.backend_status.empty()) result.details["ipopt_status"] = result.backend_status;
     result.details["linear_solver"] = linear_solver;
     result.iterations += pd_iterations;
-    if (result.details.count("phase1") != 0) {
-      // said above
-    } else if (pd_start) {
-      result.details["phase1"] = "primal-dual, " + std::to_string(pd_iterations) +
-                                 " iterations to the first strictly feasible iterate";
-      result.details["phase1_iterations"] = std::to_string(pd_iterations);
-    } else if (pd_iterations > 0) {
-      result.details["phase1"] = "primal-dual found no strictly feasible iterate in " +
-                                 std::to_string(pd_iterations) +
-                                 " iterations; the barrier method's phase I ran";
-    }
+    if (!phase1.empty()) result.details["phase1"] = phase1;
     return result;
   }
 };

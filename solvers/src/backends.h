@@ -26,6 +26,13 @@ bool NewtonLinearSolverOption(const SdpOptions& options, NewtonLinearSolver* lin
 /// An SdpResult for bad input found by a backend (kInvalidProblem with `message`).
 SdpResult InvalidInput(const std::string& message);
 
+/// A solve that ended without an optimum and without a verdict to keep (not optimal, cancelled,
+/// infeasible or unbounded): a caller may retry it another way and keep the better answer.
+inline bool EndedWithoutOptimum(SdpStatus status) {
+  return status != SdpStatus::kOptimal && status != SdpStatus::kCancelled &&
+         status != SdpStatus::kInfeasible && status != SdpStatus::kUnbounded;
+}
+
 /// The largest of a result's four DIMACS errors (∞ when one is NaN): how the native backends
 /// compare two answers of one problem (backend_fast.cpp).
 double WorstDimacsError(const DimacsErrors& e);
