@@ -439,14 +439,14 @@ bool MeasureVerificationModel(const GainTable& table, const model::LpvPlant& ful
     // Where the verification model decides neither stability nor the worst value, given its
     // error measured so far, the full model decides; again while the error grows (each round
     // adds a speed or stops). Both controllers are computed at every such speed.
+    auto exact_max = [&](const std::vector<double>& v) {
+      double w = -std::numeric_limits<double>::infinity();
+      for (size_t k = 0; k < v.size(); ++k) {
+        if (out->exact[k] && !std::isnan(v[k])) w = std::max(w, v[k]);
+      }
+      return w;
+    };
     for (;;) {
-      auto exact_max = [&](const std::vector<double>& v) {
-        double w = -std::numeric_limits<double>::infinity();
-        for (size_t k = 0; k < v.size(); ++k) {
-          if (out->exact[k] && !std::isnan(v[k])) w = std::max(w, v[k]);
-        }
-        return w;
-      };
       const double error =
           std::max(max_error(out->gs.per_speed_max_real, out->full_gs_max_real),
                    have_lq ? max_error(out->lq.per_speed_max_real, out->full_lq_max_real) : 0.0);

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "gyrosyn/model/state_space.h"
+#include "gyrosyn/synthesis/deployment.h"
 
 #include "parallel_for.h"
 
@@ -233,9 +234,9 @@ VerificationReport VerifyGainTable(const GainTable& table, const model::LpvPlant
     rep.points.push_back(pt);
   }
   if (full != nullptr) {
-    rep.full_exact_speeds = static_cast<int>(
-        partial ? std::count(vopts.full_poles->exact.begin(), vopts.full_poles->exact.end(), true)
-                : static_cast<long>(speeds.size()));
+    const std::vector<bool>& exact = vopts.full_poles->exact;
+    rep.full_exact_speeds = partial ? static_cast<int>(std::count(exact.begin(), exact.end(), true))
+                                    : static_cast<int>(speeds.size());
     if (partial) rep.full_poles_error = vopts.full_poles->error;
   }
   rep.reduced_stable = rep.reduced_unstable_speeds.empty();
@@ -281,8 +282,8 @@ std::string VerificationReport::Report() const {
     if (full_exact_speeds < static_cast<int>(points.size())) {
       s << "      (full model at " << full_exact_speeds << " of " << points.size()
         << " speeds, the verification model elsewhere: measured error " << Sci(full_poles_error)
-        << " 1/s there; every other speed lies more than 10 times that below zero and below the "
-           "worst)\n";
+        << " 1/s there; every other speed lies more than " << kUndecidedErrorFactor
+        << " times that below zero and below the worst)\n";
     }
     if (lq_checked) {
       s << "      full model, LQ          max Re = " << Sci(lq_full_max_real) << " 1/s"

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "gyrosyn/formats/output.h"
+#include "gyrosyn/synthesis/deployment.h"
 #include "gyrosyn/synthesis/verification.h"
 
 namespace gyrosyn::synthesis {
@@ -195,13 +196,14 @@ void ReadVerificationModel(const json& j, const std::string& source, GainTable* 
   if (m.reduced) m.modes_per_plane = integer("modes_per_plane", 1);
   // Written since check 3 may sample the full model (absent in older files: every speed).
   if (m.reduced && vm.contains("full_poles")) {
-    if (!vm["full_poles"].is_string() ||
-        (vm["full_poles"] != "grid" && vm["full_poles"] != "all")) {
+    try {
+      if (!vm["full_poles"].is_string()) throw std::invalid_argument("not a string");
+      m.full_poles = ToString(ParseFullPoles(vm["full_poles"].get<std::string>()));
+    } catch (const std::invalid_argument&) {
       throw std::invalid_argument(source +
                                   ": key 'verification_model.full_poles': must be \"grid\" or "
                                   "\"all\"");
     }
-    m.full_poles = vm["full_poles"].get<std::string>();
   }
 }
 
