@@ -13,6 +13,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -160,6 +161,17 @@ TEST_F(VerificationModelTest, ReducedNominalLoopsKeepTheFullPolesAndMeasureTheir
   EXPECT_GT(m.gs_max_real_error, 100.0 * whole.model.gs_max_real_error);
 }
 
+// The nominal loops of `table` on `rotor` with a verification model of `modes` per plane, check
+// 3's full-model poles at every dense speed (first) and by the grid rule (second).
+std::pair<NominalLoops, NominalLoops> NominalLoopsAllAndGrid(const GainTable& table,
+                                                             const model::RotorModel& rotor,
+                                                             int modes) {
+  const model::LpvPlant full = model::FullModel(rotor);
+  const model::LpvPlant truncated = VerificationPlant(rotor, modes);
+  return {CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kAll),
+          CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kGrid)};
+}
+
 TEST(FullPoles, TheFirstPassTakesEveryStrideThSpeedTheEndsAndTheWorst) {
   EXPECT_EQ(FullPoleSpeeds(41, 10, {}), (std::vector<size_t>{0, 10, 20, 30, 40}));
   EXPECT_EQ(FullPoleSpeeds(45, 10, {7, 99, 10}), (std::vector<size_t>{0, 7, 10, 20, 30, 40, 44}));
@@ -204,10 +216,7 @@ TEST(FullPolesGrid, ComputesTheFullModelOnlyWhereTheVerificationModelCannotDecid
   const GainTable table = ReadGainTable(out.path() + "/gains.json");
   const model::RotorModel rotor = model::AssembleRotor(model::LoadRotorSpec(rotor_path));
   const model::LpvPlant full = model::FullModel(rotor);
-  const model::LpvPlant truncated = VerificationPlant(rotor, 12);
-  const NominalLoops all = CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kAll);
-  const NominalLoops grid =
-      CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kGrid);
+  const auto [all, grid] = NominalLoopsAllAndGrid(table, rotor, 12);
   ASSERT_TRUE(all.checked);
   ASSERT_TRUE(grid.checked);
   const size_t n = all.speeds.size();
@@ -278,12 +287,8 @@ TEST(FullPolesGrid, ComputesTheFullModelOnlyWhereTheVerificationModelCannotDecid
 // plane, errors of the size of the margins): grid computes the full model at every speed.
 TEST_F(VerificationModelTest, GridFullPolesFallBackToEverySpeedWhenNothingIsDecided) {
   const GainTable table = ReadGainTable((Dir() / "gains.json").string());
-  const model::RotorModel rotor = model::AssembleRotor(model::DefaultRotorSpec());
-  const model::LpvPlant full = model::FullModel(rotor);
-  const model::LpvPlant truncated = VerificationPlant(rotor, 4);
-  const NominalLoops all = CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kAll);
-  const NominalLoops grid =
-      CheckNominalLoops(table, full, nullptr, 1, &truncated, FullPoles::kGrid);
+  const auto [all, grid] =
+      NominalLoopsAllAndGrid(table, model::AssembleRotor(model::DefaultRotorSpec()), 4);
   ASSERT_TRUE(grid.checked);
   EXPECT_EQ(grid.model.exact_pole_speeds, 41);
   EXPECT_TRUE(grid.poles().exact.empty());
