@@ -115,8 +115,9 @@ class IpoptSdpSolver final : public SdpSolver {
             WorstDimacsError(again.errors) < WorstDimacsError(result.errors))) ||
           (!IsSolved(result.status) && !IsSolved(again.status))) {
         result = again;
-        phase1 = "the primal-dual start did not lead to an optimum; the barrier method's own "
-                 "phase I ran";
+        phase1 =
+            "the primal-dual start did not lead to an optimum; the barrier method's own "
+            "phase I ran";
       } else {
         result.iterations = again.iterations;  // both runs count
       }
